@@ -1,0 +1,12 @@
+# api: JSON codecs and validation, mapping onto the solver's types, use cases.
+file(READ "${PROJECT_SOURCE_DIR}/data/vehicles/reference-sport.json" PITLANE_REFERENCE_JSON)
+configure_file(src/reference.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/reference.cpp" @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/data/vehicles/reference-sport.json")
+
+add_library(pitlane_api
+  src/codec.cpp
+  src/units.cpp
+  "${CMAKE_CURRENT_BINARY_DIR}/reference.cpp"
+)
+target_include_directories(pitlane_api PUBLIC include)
+target_link_libraries(pitlane_api PUBLIC pitlane_solver nlohmann_json::nlohmann_json)

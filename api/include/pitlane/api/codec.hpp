@@ -1,0 +1,42 @@
+// JSON codecs of the solver's types: vehicles, setups, conditions, trims. Errors carry JSON pointers.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "pitlane/solver/error.hpp"
+#include "pitlane/solver/model.hpp"
+#include "pitlane/solver/trim.hpp"
+
+namespace pitlane::api {
+
+using nlohmann::json;
+
+// "fork.spring.stiffness" -> "/fork/spring/stiffness" (with ~ and / escaped as RFC 6901 says).
+std::string pointer_from_path(std::string_view dotted, std::string_view prefix = "");
+
+// Parses JSON text; errors: "malformed_json" with the line and column.
+Result<json> parse_json(std::string_view text);
+
+// Vehicle documents (schema version 1). Errors: "invalid_vehicle", every issue with its pointer
+// (relative to the document, under `prefix` when the vehicle is nested in a request).
+Result<VehicleDescription> vehicle_from_json(const json& doc, std::string_view prefix = "");
+json vehicle_to_json(const VehicleDescription& vehicle);
+
+// A setup document: {"values": {path: number}} (name, notes and the like are allowed beside it)
+// or a plain {path: number} object. Only reads the values; apply_setup checks them.
+Result<Setup> setup_from_json(const json& doc, std::string_view prefix = "");
+// Applies a setup, mapping the issues onto `prefix` + "/values/<path>" pointers.
+Result<VehicleDescription> apply_setup_json(const VehicleDescription& vehicle, const Setup& setup,
+                                            std::string_view values_pointer, SetupMode mode = SetupMode::pit_lane);
+
+Result<Condition> condition_from_json(const json& doc, std::string_view prefix = "");
+json condition_to_json(const Condition& condition);
+
+json trim_to_json(const TrimResult& trim);
+
+// The error as the body the CLI prints and the server returns (problem+json fields but the HTTP ones).
+json error_to_json(const Error& error);
+
+}  // namespace pitlane::api

@@ -1,0 +1,423 @@
+// JSON reading and writing of vehicles (by walking the one schema of vehicle.hpp), setups,
+// conditions and trims.
+#include "pitlane/api/codec.hpp"
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+namespace pitlane::api {
+
+namespace {
+
+std::string escape_token(std::string_view t) {
+  std::string out;
+  for (char ch : t) {
+    if (ch == '~') out += "~0";
+    else if (ch == '/') out += "~1";
+    else out += ch;
+  }
+  return out;
+}
+
+std::string type_name(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: return "a boolean";
+    case json::value_t::string: return "a string";
+    case json::value_t::array: return "an array";
+    case json::value_t::object: return "an object";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+    case json::value_t::number_float: return "a number";
+    default: return "an unsupported value";
+  }
+}
+
+// Reads a vehicle by walking visit_vehicle. Every problem becomes an issue with its pointer; unknown
+// keys are reported so a typo never passes silently.
+class Reader {
+ public:
+  Reader(const json& root, std::string prefix, std::vector<Issue>& issues) : issues_(issues) {
+    frames_.push_back({&root, std::move(prefix), {}});
+  }
+
+  void number(const char* name, double& v, Unit, Check) {
+    const json* j = field(name, true);
+    if (!j) return;
+    if (!j->is_number()) return bad(name, "must be a number, not " + type_name(*j));
+    v = j->get<double>();
+    if (!std::isfinite(v)) bad(name, "must be a finite number");
+  }
+  void integer(const char* name, int& v, Check) {
+    const json* j = field(name, true);
+    if (!j) return;
+    if (!j->is_number_integer() && !(j->is_number_float() && std::floor(j->get<double>()) == j->get<double>()))
+      return bad(name, "must be a whole number, not " + type_name(*j));
+    const double d = j->get<double>();
+    if (std::abs(d) > 1e9) return bad(name, "is out of range");
+    v = static_cast<int>(d);
+  }
+  void text(const char* name, std::string& v) {
+    const json* j = field(name, true);
+    if (!j) return;
+    if (!j->is_string()) return bad(name, "must be a string, not " + type_name(*j));
+    v = j->get<std::string>();
+  }
+  template <class F>
+  void section(const char* name, F&& fn) {
+    const json* j = field(name, true);
+    if (!j) return;
+    if (!j->is_object()) return bad(name, "must be an object, not " + type_name(*j));
+    enter(name, *j, fn);
+  }
+  template <class F>
+  void optional_section(const char* name, bool& present, F&& fn) {
+    const json* j = field(name, false);
+    present = j != nullptr && !j->is_null();
+    if (!present) return;
+    if (!j->is_object()) {
+      present = false;
+      return bad(name, "must be an object, not " + type_name(*j));
+    }
+    enter(name, *j, fn);
+  }
+  void choice(const char* name, int& v, std::initializer_list<const char*> names) {
+    const json* j = field(name, true);
+    if (!j) return;
+    std::string allowed;
+    int i = 0;
+    for (const char* n : names) {
+      if (j->is_string() && j->get<std::string>() == n) {
+        v = i;
+        return;
+      }
+      allowed += (i ? ", " : "") + std::string("\"") + n + "\"";
+      ++i;
+    }
+    bad(name, "must be one of " + allowed);
+  }
+  void numbers(const char* name, std::vector<double>& v, Unit) {
+    const json* j = field(name, true);
+    if (!j) return;
+    if (!j->is_array()) return bad(name, "must be an array of numbers, not " + type_name(*j));
+    v.clear();
+    for (size_t i = 0; i < j->size(); ++i) {
+      if (!(*j)[i].is_number()) {
+        issues_.push_back({here(name) + "/" + std::to_string(i), "must be a number"});
+        continue;
+      }
+      v.push_back((*j)[i].get<double>());
+    }
+  }
+  void breaks(const char* name, std::vector<RateBreak>& v) {
+    const json* j = field(name, true);
+    if (!j) return;
+    if (!j->is_array()) return bad(name, "must be an array of {travel, stiffness}, not " + type_name(*j));
+    v.assign(j->size(), RateBreak{});
+    for (size_t i = 0; i < j->size(); ++i) {
+      const json& e = (*j)[i];
+      const std::string key = std::to_string(i);
+      if (!e.is_object()) {
+        issues_.push_back({here(name) + "/" + key, "must be an object {travel, stiffness}"});
+        continue;
+      }
+      frames_.push_back({j, here(name), {}});
+      enter(key.c_str(), e, [&] {
+        number("travel", v[i].travel, Unit::m, Check::positive);
+        number("stiffness", v[i].stiffness, Unit::n_per_m, Check::positive);
+      });
+      frames_.pop_back();
+    }
+  }
+  void adjustables(const char* name, std::vector<Adjustable>& v) {
+    const json* j = field(name, false);
+    v.clear();
+    if (!j) return;
+    if (!j->is_array()) return bad(name, "must be an array, not " + type_name(*j));
+    v.assign(j->size(), Adjustable{});
+    frames_.push_back({j, here(name), {}});
+    for (size_t i = 0; i < j->size(); ++i) {
+      const json& e = (*j)[i];
+      const std::string key = std::to_string(i);
+      if (!e.is_object()) {
+        issues_.push_back({here(key.c_str()), "must be an object {path, min, max, ...}"});
+        continue;
+      }
+      Adjustable& a = v[i];
+      enter(key.c_str(), e, [&] {
+        text("path", a.path);
+        number("min", a.min, Unit::none, Check::any);
+        number("max", a.max, Unit::none, Check::any);
+        if (field("step", false)) number("step", a.step, Unit::none, Check::non_negative);
+        if (field("values", false)) numbers("values", a.values, Unit::none);
+        if (field("label", false)) text("label", a.label);
+      });
+    }
+    frames_.pop_back();
+  }
+
+  // Reports the keys of the root object that the schema did not read.
+  void finish() { unknown_keys(frames_.back()); }
+
+ private:
+  struct Frame {
+    const json* node;
+    std::string pointer;
+    std::set<std::string> seen;
+  };
+
+  std::string here(const char* name) const { return frames_.back().pointer + "/" + escape_token(name); }
+  void bad(const char* name, std::string msg) { issues_.push_back({here(name), std::move(msg)}); }
+
+  const json* field(const char* name, bool required) {
+    Frame& f = frames_.back();
+    f.seen.insert(name);
+    if (f.node->is_object()) {
+      auto it = f.node->find(name);
+      if (it != f.node->end()) return &*it;
+    } else if (f.node->is_array()) {
+      const size_t i = std::stoul(name);
+      if (i < f.node->size()) return &(*f.node)[i];
+    }
+    if (required) issues_.push_back({here(name), "is missing"});
+    return nullptr;
+  }
+
+  template <class F>
+  void enter(const char* name, const json& node, F&& fn) {
+    frames_.push_back({&node, here(name), {}});
+    fn();
+    unknown_keys(frames_.back());
+    frames_.pop_back();
+  }
+
+  void unknown_keys(const Frame& f) {
+    if (!f.node->is_object()) return;
+    for (auto it = f.node->begin(); it != f.node->end(); ++it)
+      if (!f.seen.count(it.key()))
+        issues_.push_back({f.pointer + "/" + escape_token(it.key()), "is not a known field here (a typo?)"});
+  }
+
+  std::vector<Frame> frames_;
+  std::vector<Issue>& issues_;
+};
+
+class Writer {
+ public:
+  explicit Writer(json& root) { stack_.push_back(&root); }
+  void number(const char* name, double& v, Unit, Check) { (*stack_.back())[name] = v; }
+  void integer(const char* name, int& v, Check) { (*stack_.back())[name] = v; }
+  void text(const char* name, std::string& v) { (*stack_.back())[name] = v; }
+  template <class F>
+  void section(const char* name, F&& fn) {
+    json& child = (*stack_.back())[name] = json::object();
+    stack_.push_back(&child);
+    fn();
+    stack_.pop_back();
+  }
+  template <class F>
+  void optional_section(const char* name, bool& present, F&& fn) {
+    if (present) section(name, fn);
+  }
+  void choice(const char* name, int& v, std::initializer_list<const char*> names) {
+    (*stack_.back())[name] = *(names.begin() + v);
+  }
+  void numbers(const char* name, std::vector<double>& v, Unit) { (*stack_.back())[name] = v; }
+  void breaks(const char* name, std::vector<RateBreak>& v) {
+    json arr = json::array();
+    for (const auto& b : v) arr.push_back({{"travel", b.travel}, {"stiffness", b.stiffness}});
+    (*stack_.back())[name] = arr;
+  }
+  void adjustables(const char* name, std::vector<Adjustable>& v) {
+    json arr = json::array();
+    for (const auto& a : v) {
+      json e = {{"path", a.path}, {"min", a.min}, {"max", a.max}};
+      if (a.step > 0.0) e["step"] = a.step;
+      if (!a.values.empty()) e["values"] = a.values;
+      if (!a.label.empty()) e["label"] = a.label;
+      arr.push_back(e);
+    }
+    (*stack_.back())[name] = arr;
+  }
+
+ private:
+  std::vector<json*> stack_;
+};
+
+std::vector<Issue> to_pointers(const std::vector<Issue>& issues, std::string_view prefix) {
+  std::vector<Issue> out;
+  for (const auto& i : issues) out.push_back({pointer_from_path(i.path, prefix), i.message});
+  return out;
+}
+
+}  // namespace
+
+std::string pointer_from_path(std::string_view dotted, std::string_view prefix) {
+  std::string out(prefix);
+  if (dotted.empty()) return out.empty() ? "" : out;
+  size_t start = 0;
+  while (start <= dotted.size()) {
+    const size_t dot = dotted.find('.', start);
+    const std::string_view token = dotted.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start);
+    out += "/" + escape_token(token);
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return out;
+}
+
+Result<json> parse_json(std::string_view text) {
+  try {
+    return json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    // Line and column from the byte offset, for a message a person can act on.
+    size_t line = 1, col = 1;
+    for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    std::string what = e.what();
+    const auto pos = what.find("syntax error");
+    return fail("malformed_json", "the JSON is malformed at line " + std::to_string(line) + ", column " +
+                                      std::to_string(col) + (pos != std::string::npos ? ": " + what.substr(pos) : ""));
+  }
+}
+
+Result<VehicleDescription> vehicle_from_json(const json& doc, std::string_view prefix) {
+  std::vector<Issue> issues;
+  VehicleDescription v;
+  if (!doc.is_object())
+    return fail("invalid_vehicle", "a vehicle must be a JSON object", {{std::string(prefix), "must be an object, not " + type_name(doc)}});
+  Reader reader(doc, std::string(prefix), issues);
+  visit_vehicle(reader, v);
+  reader.finish();
+  // The value checks, except on fields the reader already reported.
+  std::set<std::string> reported;
+  for (const auto& i : issues) reported.insert(i.path);
+  for (const auto& i : to_pointers(validate_vehicle(v), prefix)) {
+    bool covered = false;
+    for (const auto& r : reported)
+      if (i.path == r || i.path.rfind(r + "/", 0) == 0 || r.rfind(i.path + "/", 0) == 0) covered = true;
+    if (!covered) issues.push_back(i);
+  }
+  if (!issues.empty()) {
+    const std::string msg = issues.size() == 1 ? "the vehicle has 1 problem: " + issues[0].path + " " + issues[0].message
+                                               : "the vehicle has " + std::to_string(issues.size()) + " problems";
+    return fail("invalid_vehicle", msg, std::move(issues));
+  }
+  return v;
+}
+
+json vehicle_to_json(const VehicleDescription& vehicle) {
+  VehicleDescription copy = vehicle;
+  json out = json::object();
+  Writer w(out);
+  visit_vehicle(w, copy);
+  return out;
+}
+
+Result<Setup> setup_from_json(const json& doc, std::string_view prefix) {
+  if (!doc.is_object())
+    return fail("invalid_setup", "a setup must be a JSON object", {{std::string(prefix), "must be an object"}});
+  const json* values = &doc;
+  std::string base(prefix);
+  if (doc.contains("values")) {
+    values = &doc["values"];
+    base += "/values";
+    if (!values->is_object())
+      return fail("invalid_setup", "the setup's values must be an object {parameter path: number}",
+                  {{base, "must be an object"}});
+  }
+  Setup s;
+  std::vector<Issue> issues;
+  for (auto it = values->begin(); it != values->end(); ++it) {
+    if (!it->is_number()) {
+      issues.push_back({base + "/" + escape_token(it.key()), "must be a number, not " + type_name(*it)});
+      continue;
+    }
+    s[it.key()] = it->get<double>();
+  }
+  if (!issues.empty()) return fail("invalid_setup", "the setup has values that are not numbers", std::move(issues));
+  return s;
+}
+
+Result<VehicleDescription> apply_setup_json(const VehicleDescription& vehicle, const Setup& setup,
+                                            std::string_view values_pointer, SetupMode mode) {
+  auto r = apply_setup(vehicle, setup, mode);
+  if (r) return r;
+  Error e = r.error();
+  for (auto& i : e.issues) i.path = std::string(values_pointer) + "/" + escape_token(i.path);
+  // The setup may also make the vehicle itself invalid (a linkage that no longer closes).
+  return std::unexpected(e);
+}
+
+Result<Condition> condition_from_json(const json& doc, std::string_view prefix) {
+  std::vector<Issue> issues;
+  const std::string base(prefix);
+  if (!doc.is_object()) return fail("invalid_condition", "a condition must be an object", {{base, "must be an object"}});
+  Condition c;
+  static const std::set<std::string> known = {"name", "speed", "ax", "ay", "front_brake_share", "engine_brake_share"};
+  for (auto it = doc.begin(); it != doc.end(); ++it)
+    if (!known.count(it.key())) issues.push_back({base + "/" + escape_token(it.key()), "is not a known field of a condition (a typo?)"});
+  auto num = [&](const char* key, double& out, bool required) {
+    auto it = doc.find(key);
+    if (it == doc.end()) {
+      if (required) issues.push_back({base + "/" + key, "is missing"});
+      return;
+    }
+    if (!it->is_number()) {
+      issues.push_back({base + "/" + key, "must be a number, not " + type_name(*it)});
+      return;
+    }
+    out = it->get<double>();
+  };
+  num("speed", c.speed, true);
+  num("ax", c.ax, false);
+  num("ay", c.ay, false);
+  num("front_brake_share", c.front_brake_share, false);
+  num("engine_brake_share", c.engine_brake_share, false);
+  if (auto it = doc.find("name"); it != doc.end()) {
+    if (it->is_string()) c.name = it->get<std::string>();
+    else issues.push_back({base + "/name", "must be a string"});
+  }
+  if (issues.empty())
+    for (const auto& i : validate_condition(c)) issues.push_back({base + "/" + i.path, i.message});
+  if (!issues.empty())
+    return fail("invalid_condition", "the condition is invalid: " + issues[0].path + " " + issues[0].message, std::move(issues));
+  return c;
+}
+
+json condition_to_json(const Condition& c) {
+  json j = {{"speed", c.speed}, {"ax", c.ax}, {"ay", c.ay}, {"front_brake_share", c.front_brake_share},
+            {"engine_brake_share", c.engine_brake_share}};
+  if (!c.name.empty()) j["name"] = c.name;
+  return j;
+}
+
+json trim_to_json(const TrimResult& t) {
+  json q = json::object();
+  if (t.ok()) {
+    const auto& table = quantity_table();
+    for (int i = 0; i < kQuantityCount; ++i) q[std::string(table[i].name)] = t.quantities[i];
+  }
+  return {{"condition", condition_to_json(t.condition)},
+          {"status", std::string(status_code(t.status))},
+          {"message", t.message},
+          {"iterations", t.iterations},
+          {"residual", std::isfinite(t.residual) ? json(t.residual) : json(nullptr)},
+          {"quantities", q},
+          {"flags", t.flags}};
+}
+
+json error_to_json(const Error& e) {
+  json errors = json::array();
+  for (const auto& i : e.issues) errors.push_back({{"pointer", i.path}, {"message", i.message}});
+  return {{"code", e.code}, {"message", e.message}, {"errors", errors}};
+}
+
+}  // namespace pitlane::api

@@ -1,0 +1,87 @@
+// The built model (immutable, derived from a validated VehicleDescription), validation, parameter
+// paths and setups.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pitlane/solver/error.hpp"
+#include "pitlane/solver/vehicle.hpp"
+
+namespace pitlane {
+
+struct Vec3d {
+  double x = 0.0, y = 0.0, z = 0.0;
+};
+
+// Rigid-body data in the body's own axes, ready for the kinematic model.
+struct BodyData {
+  double mass = 0.0;
+  Vec3d cg;                 // in the axes of the body it is given in (see Model)
+  double inertia[3][3]{};   // about the cg
+};
+
+// Everything the equilibrium needs, in SI, computed once from the description.
+struct Model {
+  VehicleDescription description;
+
+  double total_mass = 0.0;
+  BodyData chassis;         // frame + rider, frame coordinates
+  BodyData front_assembly;  // frame coordinates at zero steer
+  BodyData front_unsprung;  // cg relative to the axle in fork axes (normal, lateral, along)
+  BodyData swingarm;        // swingarm axes
+
+  Vec3d head;               // steering-head point, frame coordinates
+  Vec3d steer_axis;         // unit, upward along the steering axis
+  Vec3d fork_normal;        // unit, perpendicular to the axis, forward
+
+  double front_radius = 0.0, rear_radius = 0.0;
+  double front_crown = 0.0, rear_crown = 0.0;
+
+  double sprocket_radius = 0.0, pinion_radius = 0.0;
+
+  // Swingarm angle (rad, rotation about the frame's y, > 0 raises the axle) at full extension, and
+  // for a linkage the branch of the rocker's circle intersection that the given geometry is on.
+  double swingarm_angle_extended = 0.0;
+  double linkage_branch = 1.0;
+  double rocker_rod_radius = 0.0;  // |rod point - rocker pivot|
+  double shock_length_extended = 0.0;
+
+  double gravity = 9.80665;
+};
+
+// Checks every value of the description; every problem is reported, not the first only.
+std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle);
+
+// Validates and builds. Errors: "invalid_vehicle" with the issues.
+Result<Model> build_model(const VehicleDescription& vehicle);
+
+// Numeric parameter paths of a description ("fork.spring.preload", "shock.stroke", ...).
+struct ParameterInfo {
+  std::string path;
+  Unit unit = Unit::none;
+  Check check = Check::any;
+};
+std::vector<ParameterInfo> list_parameters(VehicleDescription& vehicle);
+Result<double> get_parameter(const VehicleDescription& vehicle, const std::string& path);
+Result<void> set_parameter(VehicleDescription& vehicle, const std::string& path, double value);
+
+// A setup: overrides of parameters by path.
+using Setup = std::map<std::string, double>;
+
+enum class SetupMode {
+  pit_lane,     // only the vehicle's adjustables, within their range, steps and catalogues
+  development,  // any numeric parameter
+};
+
+// Applies a setup, checking every override; errors: "invalid_setup" with an issue per bad path.
+Result<VehicleDescription> apply_setup(const VehicleDescription& vehicle, const Setup& setup,
+                                       SetupMode mode = SetupMode::pit_lane);
+
+// The settable value nearest to `value` for an adjustable (its step grid or catalogue, in range).
+double nearest_settable(const Adjustable& adjustable, double value);
+const Adjustable* find_adjustable(const VehicleDescription& vehicle, const std::string& path);
+
+}  // namespace pitlane

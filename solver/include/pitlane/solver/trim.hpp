@@ -1,0 +1,108 @@
+// Quasi-steady trim: conditions, the named quantities of a trim, and the solver entry points.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pitlane/solver/model.hpp"
+
+namespace pitlane {
+
+struct Condition {
+  std::string name;
+  double speed = 0.0;               // m/s, >= 0
+  double ax = 0.0;                  // m/s^2, tangential acceleration of the centre of mass
+  double ay = 0.0;                  // m/s^2, centripetal, > 0 turning left
+  double front_brake_share = 0.5;   // share of the braking force on the front brake
+  double engine_brake_share = 0.0;  // share of the rear braking done by the engine, through the chain
+};
+
+// Checks a condition; issues name the field ("speed", "ay", ...). Empty when valid.
+std::vector<Issue> validate_condition(const Condition& condition);
+
+// The named quantities of a trim (DESIGN section 5). The order is the order of kQuantities.
+enum class Q : int {
+  wheelbase, caster, normal_trail, trail, squat_angle, transfer_angle, anti_squat_ratio, cog_height,
+  pitch, roll, steer, yaw, front_travel, rear_shock_travel, rear_wheel_travel, swingarm_angle,
+  front_load, rear_load, front_longitudinal_force, rear_longitudinal_force, front_lateral_force,
+  rear_lateral_force, front_camber, rear_camber, front_sideslip, rear_sideslip, front_slip_ratio,
+  rear_slip_ratio, front_spring_force, rear_spring_force, front_stop_force, rear_stop_force,
+  chain_tension, chain_tension_lower, steering_torque, drive_torque, front_brake_torque,
+  rear_brake_torque, front_grip_usage, rear_grip_usage, pivot_height, count
+};
+inline constexpr int kQuantityCount = static_cast<int>(Q::count);
+
+struct QuantityInfo {
+  std::string_view name;
+  Unit unit;
+  std::string_view definition;
+};
+const std::array<QuantityInfo, kQuantityCount>& quantity_table();
+std::optional<Q> quantity_by_name(std::string_view name);
+
+using Quantities = std::array<double, kQuantityCount>;
+
+enum class TrimStatus {
+  ok,
+  wheelie,            // front wheel lifts
+  stoppie,            // rear wheel lifts
+  friction_limit,     // a tyre cannot supply the force the equilibrium needs
+  invalid_condition,  // NaN, speed < 0, ay != 0 at speed 0, shares outside [0, 1]
+  impossible_geometry,
+  no_convergence,
+};
+std::string_view status_code(TrimStatus status);
+
+// The unknowns of the equilibrium, for warm starts and for tests.
+inline constexpr int kUnknowns = 11;
+using TrimState = std::array<double, kUnknowns>;
+// Index of each unknown in TrimState.
+enum U : int {
+  u_pivot_height, u_roll, u_pitch, u_yaw, u_steer, u_fork_travel, u_swingarm_angle,
+  u_front_slip, u_rear_slip, u_steer_torque, u_effort
+};
+
+struct TrimOptions {
+  double tolerance = 1e-9;  // on the scaled residual, max norm
+  int max_iterations = 60;
+};
+
+struct TrimResult {
+  Condition condition;
+  TrimStatus status = TrimStatus::no_convergence;
+  std::string message;
+  int iterations = 0;
+  double residual = 0.0;  // scaled, max norm
+  Quantities quantities{};
+  std::vector<std::string> flags;  // "front_bottomed", "rear_topped_out", ...
+  TrimState state{};
+
+  bool ok() const { return status == TrimStatus::ok; }
+  double operator[](Q q) const { return quantities[static_cast<int>(q)]; }
+};
+
+// Solves one trim. `warm` (a neighbouring solution) is optional.
+TrimResult solve_trim(const Model& model, const Condition& condition, const TrimOptions& options = {},
+                      const TrimState* warm = nullptr);
+
+// A grid of conditions solved with continuation from the nearest converged neighbour.
+struct SweepAxis {
+  double from = 0.0, to = 0.0, step = 1.0;
+};
+std::vector<double> axis_values(const SweepAxis& axis);
+std::vector<TrimResult> solve_sweep(const Model& model, const Condition& base, const SweepAxis& ax,
+                                    const SweepAxis& ay, const TrimOptions& options = {});
+
+// The scaled residual and its exact Jacobian at a state (row-major, kUnknowns x kUnknowns).
+struct ResidualJacobian {
+  std::array<double, kUnknowns> residual;
+  std::array<double, kUnknowns * kUnknowns> jacobian;
+};
+ResidualJacobian evaluate_residual(const Model& model, const Condition& condition, const TrimState& state);
+std::array<double, kUnknowns> evaluate_residual_only(const Model& model, const Condition& condition,
+                                                     const TrimState& state);
+
+}  // namespace pitlane

@@ -1,0 +1,386 @@
+// The one kinematic and force model of the motorcycle, templated on the scalar (double for values,
+// ad::Dual<11> for the exact Jacobian). The equations are written out in docs/model.md; the
+// comments here give the step each block implements.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <type_traits>
+
+#include "dual.hpp"
+#include "pitlane/solver/model.hpp"
+#include "pitlane/solver/trim.hpp"
+#include "suspension.hpp"
+#include "tire.hpp"
+
+namespace pitlane::eq {
+
+using la::cross;
+using la::dot;
+using la::Mat3;
+using la::norm;
+using la::normalized;
+using la::Vec3;
+
+inline Vec3<double> v3(const Vec3d& v) { return {v.x, v.y, v.z}; }
+inline Mat3<double> m3(const double (&a)[3][3]) {
+  Mat3<double> r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.m[i][j] = a[i][j];
+  return r;
+}
+
+// Everything a trim reports, filled only in the double evaluation.
+struct Outputs {
+  Vec3<double> front_contact, rear_contact, cog, head_world, steer_axis_world;
+  Vec3<double> front_axle, rear_axle, front_axle_frame, rear_axle_frame;
+  double front_load = 0, rear_load = 0, front_fx = 0, rear_fx = 0, front_fy = 0, rear_fy = 0;
+  double front_camber = 0, rear_camber = 0, front_sideslip = 0, rear_sideslip = 0;
+  double front_dx = 1, front_dy = 1, rear_dx = 1, rear_dy = 1;
+  double front_spring = 0, front_stop = 0, rear_spring = 0, rear_stop = 0;
+  double shock_travel = 0, wheel_travel = 0;
+  double chain_upper = 0, chain_lower = 0, drive_torque = 0, front_brake = 0, rear_brake = 0;
+  Vec3<double> chain_t1, chain_t2;  // upper strand tangent points, frame coordinates (x, z in .x, .z)
+  double squat_angle = 0, caster = 0, normal_trail = 0, trail = 0;
+  bool linkage_ok = true;
+};
+
+// The scaling of each residual row: forces by m g, moments by m g times a length.
+struct Scales {
+  double force, moment, steer, swingarm, wheel;
+};
+inline Scales residual_scales(const Model& m) {
+  const double w = m.total_mass * m.gravity;
+  return {w, w * 1.0, w * 0.1, w * m.description.swingarm.length, w * m.rear_radius};
+}
+
+template <class T>
+struct Load {
+  Vec3<T> f, m;  // force and moment (about the body's own point)
+  Vec3<T> p;     // point of application
+};
+
+// Generic wrench accumulator about a fixed point.
+template <class T>
+struct Wrench {
+  Vec3<T> f{}, m{};
+  void add(const Vec3<T>& point_rel, const Vec3<T>& force) {
+    f += force;
+    m += cross(point_rel, force);
+  }
+  void couple(const Vec3<T>& moment) { m += moment; }
+};
+
+template <class T>
+inline T cross2(const T& ax, const T& az, const T& bx, const T& bz) {
+  return az * bx - ax * bz;  // y-component of (a x b) for vectors in the x-z plane
+}
+
+template <class T>
+struct TireState {
+  Vec3<T> contact, force, axis, w;  // contact point, force on the wheel, spin axis, axle
+  T load, fx, fy, camber, sideslip, rho, spin, spin_rate;
+  T dx, dy;
+};
+
+template <class T>
+TireState<T> tire_at(const Vec3<T>& axle, const Vec3<T>& axis, double radius, double crown, const Tire& tire,
+                     const T& kappa, const Vec3<T>& g, const T& curv, double speed, double ax) {
+  TireState<T> s;
+  s.w = axle;
+  s.axis = axis;
+  // Lowest point of the crown circle: the in-plane direction closest to straight down.
+  Vec3<T> down{axis.z * axis.x, axis.z * axis.y, axis.z * axis.z - 1.0};
+  const T cosg = norm(down);
+  down = (T(1.0) / cosg) * down;
+  const Vec3<T> pc = axle + T(radius - crown) * down;
+  s.contact = {pc.x, pc.y, T(0.0)};
+  s.load = tire.radial_stiffness * (crown - pc.z);
+  s.camber = la::atan2(-axis.z, cosg);
+  const Vec3<T> ez{T(0.0), T(0.0), T(1.0)};
+  const Vec3<T> heading = normalized(cross(axis, ez));
+  const Vec3<T> lateral = cross(ez, heading);
+  // Velocity per unit speed of the contact point as a point of the vehicle: e_x + curv e_z x (C - G).
+  const Vec3<T> r = s.contact - g;
+  const Vec3<T> vhat{1.0 - curv * r.y, curv * r.x, T(0.0)};
+  const T vl = dot(vhat, heading);
+  const T vt = dot(vhat, lateral);
+  s.sideslip = la::atan(-vt / vl);
+  s.rho = norm(axle - s.contact);
+  s.spin = speed * vl * (1.0 + kappa) / s.rho;
+  s.spin_rate = ax * vl * (1.0 + kappa) / s.rho;
+  const auto f = tire::magic_formula(tire.mf, s.load, kappa, s.sideslip, s.camber);
+  s.fx = f.fx;
+  s.fy = f.fy;
+  s.dx = f.dx;
+  s.dy = f.dy;
+  s.force = s.load * ez + f.fx * heading + f.fy * lateral;
+  return s;
+}
+
+// Residual of the equilibrium at state x (scaled), and the reported outputs when T is double.
+template <class T>
+void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknowns>& x,
+                 std::array<T, kUnknowns>& res, Outputs* out) {
+  constexpr bool kValues = std::is_same_v<T, double>;
+  const VehicleDescription& d = m.description;
+  const T& h = x[u_pivot_height];
+  const T& roll = x[u_roll];
+  const T& pitch = x[u_pitch];
+  const T& yaw = x[u_yaw];
+  const T& steer = x[u_steer];
+  const T& sf = x[u_fork_travel];
+  const T& th = x[u_swingarm_angle];
+  const T& tau = x[u_steer_torque];
+  const T& effort = x[u_effort];
+
+  // Attitude: yaw about road z, roll about x (> 0 leans left, hence the minus), pitch about y
+  // (> 0 nose down).
+  const Mat3<T> rot = la::rot_z(yaw) * (la::rot_x(T(-1.0) * roll) * la::rot_y(pitch));
+  const Vec3<T> origin{T(0.0), T(0.0), h};
+  auto world = [&](const Vec3<T>& p_frame) { return origin + rot * p_frame; };
+
+  // Front: steer about the steering axis through the head; the axle slides up the legs.
+  const Vec3<double> es = v3(m.steer_axis), ns = v3(m.fork_normal), head = v3(m.head);
+  const Mat3<T> rs = la::rot_axis(es, steer);
+  const Vec3<double> axle0 = d.fork.offset_x * ns - d.fork.offset_z * es;
+  const Vec3<T> front_axle_f = la::lift<T>(head) + rs * (la::lift<T>(axle0) + sf * la::lift<T>(es));
+  const Vec3<T> fa_cg_f = la::lift<T>(head) + rs * (v3(m.front_assembly.cg) - head);
+  const Vec3<double> fu_rel = d.fork.unsprung_cg_normal * ns + d.fork.unsprung_cg_along * es;
+  const Vec3<T> fu_cg_f = front_axle_f + rs * fu_rel;
+
+  // Rear: swingarm rotation about the pivot's y.
+  const Mat3<T> rsa = la::rot_y(th);
+  const double arm = d.swingarm.length;
+  const Vec3<T> rear_axle_f = rsa * Vec3<double>{-arm, 0.0, 0.0};
+  const Vec3<T> sa_cg_f = rsa * v3(m.swingarm.cg);
+
+  // World positions and orientations.
+  const Vec3<T> p_ch = world(la::lift<T>(v3(m.chassis.cg)));
+  const Vec3<T> p_fa = world(fa_cg_f);
+  const Vec3<T> p_fu = world(fu_cg_f);
+  const Vec3<T> p_fw = world(front_axle_f);
+  const Vec3<T> p_sa = world(sa_cg_f);
+  const Vec3<T> p_rw = world(rear_axle_f);
+  const Mat3<T> rot_fa = rot * rs;
+  Mat3<double> fork_axes;  // columns: fork normal, lateral, along the legs
+  fork_axes.m[0][0] = ns.x; fork_axes.m[1][0] = ns.y; fork_axes.m[2][0] = ns.z;
+  fork_axes.m[0][1] = 0.0;  fork_axes.m[1][1] = 1.0;  fork_axes.m[2][1] = 0.0;
+  fork_axes.m[0][2] = es.x; fork_axes.m[1][2] = es.y; fork_axes.m[2][2] = es.z;
+  const Mat3<T> rot_fu = rot_fa * fork_axes;
+  const Mat3<T> rot_sa = rot * rsa;
+
+  const Wheel& fwd = d.front_wheel;
+  const Wheel& rwd = d.rear_wheel;
+  const double m_ch = m.chassis.mass, m_fa = m.front_assembly.mass, m_fu = m.front_unsprung.mass;
+  const double m_sa = m.swingarm.mass, m_fw = fwd.mass, m_rw = rwd.mass;
+  const double mass = m.total_mass;
+  const Vec3<T> g = (1.0 / mass) * (m_ch * p_ch + m_fa * p_fa + m_fu * p_fu + m_fw * p_fw + m_sa * p_sa + m_rw * p_rw);
+
+  // Quasi-steady motion: path curvature ay/V^2 at the centre of mass, yaw rate ay/V, yaw
+  // acceleration ax*ay/V^2 (curvature held while the speed changes).
+  const double V = c.speed;
+  const double curv_d = V > 0.0 ? c.ay / (V * V) : 0.0;
+  const T curv(curv_d);
+  const double omega = V * curv_d;
+  const double omega_dot = c.ax * curv_d;
+  const double gravity = m.gravity;
+  auto accel = [&](const Vec3<T>& p) {
+    const Vec3<T> r = p - g;
+    return Vec3<T>{c.ax - omega_dot * r.y - omega * omega * r.x, c.ay + omega_dot * r.x - omega * omega * r.y, T(0.0)};
+  };
+  auto body_force = [&](double mb, const Vec3<T>& p) {
+    const Vec3<T> a = accel(p);
+    return Vec3<T>{-mb * a.x, -mb * a.y, -mb * (a.z + gravity)};
+  };
+  const Vec3<T> ez{T(0.0), T(0.0), T(1.0)};
+  // d'Alembert moment of a body rotating with the vehicle: -(I wdot + w x I w), w = omega e_z.
+  auto body_moment = [&](const Mat3<T>& rb, const BodyData& b) {
+    const Mat3<T> iw = la::rotate_tensor(rb, m3(b.inertia));
+    const Vec3<T> iz = iw.col(2);
+    return Vec3<T>{} - (omega_dot * iz + (omega * omega) * cross(ez, iz));
+  };
+
+  // Tyres.
+  const Vec3<T> af = rot_fa * Vec3<double>{0.0, 1.0, 0.0};
+  const Vec3<T> ar = rot * Vec3<double>{0.0, 1.0, 0.0};
+  const TireState<T> tf = tire_at(p_fw, af, m.front_radius, m.front_crown, d.front_tire, x[u_front_slip], g, curv, V, c.ax);
+  const TireState<T> tr = tire_at(p_rw, ar, m.rear_radius, m.rear_crown, d.rear_tire, x[u_rear_slip], g, curv, V, c.ax);
+
+  // Wheel d'Alembert moment: H = I w_vehicle + Is Omega a, dH/dt = I wdot + Is Omegadot a + w x H.
+  auto wheel_moment = [&](const TireState<T>& ts, const Wheel& wd) {
+    const Vec3<T>& a = ts.axis;
+    const Vec3<T> iz = T(wd.diametral_inertia) * ez + ((wd.spin_inertia - wd.diametral_inertia) * a.z) * a;
+    const Vec3<T> hmom = omega * iz + (wd.spin_inertia * ts.spin) * a;
+    return Vec3<T>{} - (omega_dot * iz + (wd.spin_inertia * ts.spin_rate) * a + omega * cross(ez, hmom));
+  };
+  const double rr_on = V > 0.0 ? 1.0 : 0.0;
+  const Vec3<T> rr_f = (-rr_on * d.front_tire.rolling_resistance) * (tf.load * tf.rho) * af;
+  const Vec3<T> rr_r = (-rr_on * d.rear_tire.rolling_resistance) * (tr.load * tr.rho) * ar;
+
+  // Drive and brakes from the effort: > 0 chain tension on the upper strand, < 0 braking force.
+  const double share_f = c.front_brake_share, share_e = c.engine_brake_share;
+  T chain_up(0.0), chain_lo(0.0), brake_f(0.0), brake_r(0.0);
+  if (ad::value(effort) >= 0.0) {
+    chain_up = effort;
+  } else {
+    const T b = T(-1.0) * effort;
+    brake_f = (share_f * m.front_radius) * b;
+    brake_r = ((1.0 - share_f) * (1.0 - share_e) * m.rear_radius) * b;
+    chain_lo = ((1.0 - share_f) * share_e * m.rear_radius / m.sprocket_radius) * b;
+  }
+
+  // Chain strands, frame x-z plane: tangents to sprocket (rear axle) and pinion.
+  const T sx = rear_axle_f.x, sz = rear_axle_f.z;
+  const double px = d.transmission.pinion_x, pz = d.transmission.pinion_z;
+  const T ddx = px - sx, ddz = pz - sz;
+  const T dlen = la::sqrt(ddx * ddx + ddz * ddz);
+  const T dhx = ddx / dlen, dhz = ddz / dlen;
+  const T sin_c = (m.sprocket_radius - m.pinion_radius) / dlen;
+  const T cos_c = la::sqrt(1.0 - sin_c * sin_c);
+  auto strand = [&](double side, Vec3<T>& t1, Vec3<T>& dir) {
+    const T nx = side * cos_c * (T(-1.0) * dhz) + sin_c * dhx;
+    const T nz = side * cos_c * dhx + sin_c * dhz;
+    t1 = Vec3<T>{sx + m.sprocket_radius * nx, T(0.0), sz + m.sprocket_radius * nz};
+    const Vec3<T> t2{px + m.pinion_radius * nx, T(0.0), pz + m.pinion_radius * nz};
+    dir = normalized(t2 - t1);
+  };
+  Vec3<T> t1u, du, t1l, dl;
+  strand(1.0, t1u, du);
+  strand(-1.0, t1l, dl);
+  const Vec3<T> chain_force_u = chain_up * (rot * du);
+  const Vec3<T> chain_force_l = chain_lo * (rot * dl);
+  const Vec3<T> t1u_w = world(t1u), t1l_w = world(t1l);
+
+  // Suspension elements.
+  const suspension::Force<T> fork_force = suspension::element_force(d.fork.spring, d.fork.stops, d.fork.stroke, sf);
+  const suspension::RearGeometry<T> rear = suspension::rear_geometry(m, th);
+  const T shock_travel = m.shock_length_extended - rear.shock_length;
+  const suspension::Force<T> shock_force = suspension::element_force(d.shock.spring, d.shock.stops, d.shock.stroke, shock_travel);
+  const T shock_total = shock_force.spring + shock_force.stop;
+  // Generalised force of the shock on the swingarm angle: F dL/dtheta (F compressive pushes apart).
+  const T swingarm_shock_moment = shock_total * rear.dlength_dangle;
+
+  // Aerodynamics at the centre of pressure: drag against the local velocity, lift up.
+  const Vec3<T> p_cp = world(la::lift<T>(Vec3<double>{d.aero.center.x, 0.0, d.aero.center.z}));
+  const double q = 0.5 * d.aero.air_density * V * V;
+  const Vec3<T> rcp = p_cp - g;
+  const Vec3<T> vcp{1.0 - curv * rcp.y, curv * rcp.x, T(0.0)};
+  const Vec3<T> f_aero = (-q * d.aero.cda) * vcp + Vec3<T>{T(0.0), T(0.0), T(q * d.aero.cla)};
+
+  // Loads on each body.
+  const Vec3<T> f_ch = body_force(m_ch, p_ch), f_fa = body_force(m_fa, p_fa), f_fu = body_force(m_fu, p_fu);
+  const Vec3<T> f_fw = body_force(m_fw, p_fw), f_sa = body_force(m_sa, p_sa), f_rw = body_force(m_rw, p_rw);
+  const Vec3<T> mo_ch = body_moment(rot, m.chassis), mo_fa = body_moment(rot_fa, m.front_assembly);
+  const Vec3<T> mo_fu = body_moment(rot_fu, m.front_unsprung), mo_sa = body_moment(rot_sa, m.swingarm);
+  const Vec3<T> mo_fw = wheel_moment(tf, fwd), mo_rw = wheel_moment(tr, rwd);
+
+  // Whole vehicle about the pivot.
+  Wrench<T> all;
+  all.add(p_ch - origin, f_ch); all.couple(mo_ch);
+  all.add(p_fa - origin, f_fa); all.couple(mo_fa);
+  all.add(p_fu - origin, f_fu); all.couple(mo_fu);
+  all.add(p_fw - origin, f_fw); all.couple(mo_fw);
+  all.add(p_sa - origin, f_sa); all.couple(mo_sa);
+  all.add(p_rw - origin, f_rw); all.couple(mo_rw);
+  all.add(tf.contact - origin, tf.force); all.couple(rr_f);
+  all.add(tr.contact - origin, tr.force); all.couple(rr_r);
+  all.add(p_cp - origin, f_aero);
+
+  // Front subsystem (front assembly, unsprung, wheel) about the steering head.
+  const Vec3<T> head_w = world(la::lift<T>(head));
+  const Vec3<T> es_w = rot * es;
+  Wrench<T> front;
+  front.add(p_fa - head_w, f_fa); front.couple(mo_fa);
+  front.add(p_fu - head_w, f_fu); front.couple(mo_fu);
+  front.add(p_fw - head_w, f_fw); front.couple(mo_fw);
+  front.add(tf.contact - head_w, tf.force); front.couple(rr_f);
+
+  // Rear subsystem (swingarm, wheel) about the pivot.
+  Wrench<T> back;
+  back.add(p_sa - origin, f_sa); back.couple(mo_sa);
+  back.add(p_rw - origin, f_rw); back.couple(mo_rw);
+  back.add(tr.contact - origin, tr.force); back.couple(rr_r);
+  back.add(t1u_w - origin, chain_force_u);
+  back.add(t1l_w - origin, chain_force_l);
+  const Vec3<T> ey_w = ar;
+
+  const Scales sc = residual_scales(m);
+  res[0] = all.f.x / sc.force;
+  res[1] = all.f.y / sc.force;
+  res[2] = all.f.z / sc.force;
+  res[3] = all.m.x / sc.moment;
+  res[4] = all.m.y / sc.moment;
+  res[5] = all.m.z / sc.moment;
+  res[6] = (dot(front.m, es_w) + tau) / sc.steer;
+  res[7] = (dot(f_fu + f_fw + tf.force, es_w) - (fork_force.spring + fork_force.stop)) / sc.force;
+  res[8] = (dot(back.m, ey_w) + swingarm_shock_moment) / sc.swingarm;
+  res[9] = (dot(cross(tf.contact - tf.w, tf.force) + mo_fw + rr_f, af) - brake_f) / sc.wheel;
+  res[10] = (dot(cross(tr.contact - tr.w, tr.force) + mo_rw + rr_r + cross(t1u_w - tr.w, chain_force_u) +
+                     cross(t1l_w - tr.w, chain_force_l), ar) - brake_r) / sc.wheel;
+
+  if constexpr (kValues) {
+    if (out == nullptr) return;
+    Outputs& o = *out;
+    o.front_contact = tf.contact;
+    o.rear_contact = tr.contact;
+    o.cog = g;
+    o.head_world = head_w;
+    o.steer_axis_world = es_w;
+    o.front_axle = p_fw;
+    o.rear_axle = p_rw;
+    o.front_axle_frame = front_axle_f;
+    o.rear_axle_frame = rear_axle_f;
+    o.front_load = tf.load; o.rear_load = tr.load;
+    o.front_fx = tf.fx; o.rear_fx = tr.fx; o.front_fy = tf.fy; o.rear_fy = tr.fy;
+    o.front_dx = tf.dx; o.front_dy = tf.dy; o.rear_dx = tr.dx; o.rear_dy = tr.dy;
+    o.front_camber = tf.camber; o.rear_camber = tr.camber;
+    o.front_sideslip = tf.sideslip; o.rear_sideslip = tr.sideslip;
+    o.front_spring = fork_force.spring; o.front_stop = fork_force.stop;
+    o.rear_spring = shock_force.spring; o.rear_stop = shock_force.stop;
+    o.shock_travel = shock_travel;
+    o.wheel_travel = arm * (std::sin(th) - std::sin(m.swingarm_angle_extended));
+    o.chain_upper = chain_up; o.chain_lower = chain_lo;
+    o.drive_torque = (chain_up - chain_lo) * m.sprocket_radius;
+    o.front_brake = brake_f; o.rear_brake = brake_r;
+    o.linkage_ok = rear.ok;
+    o.chain_t1 = t1u;
+    o.chain_t2 = t1u + Vec3<double>{du.x, 0.0, du.z};  // a second point of the strand line
+
+    // Road normal seen from the frame; its lean back from the frame's z in the plane of symmetry.
+    const Mat3<double> rt = la::transpose(rot);
+    const Vec3<double> ez_f = rt * Vec3<double>{0.0, 0.0, 1.0};
+    const double nu = std::atan2(-ez_f.x, ez_f.z);
+    o.caster = d.steering_head.rake - nu;
+
+    // Normal trail: distance from the front contact to the steering axis, > 0 behind it.
+    const Vec3<double> hc = tf.contact - head_w;
+    const Vec3<double> perp = hc - dot(hc, es_w) * es_w;
+    const Vec3<double> fwd_w = rot_fa * ns;
+    o.normal_trail = norm(perp) * (dot(perp, fwd_w) <= 0.0 ? 1.0 : -1.0);
+    // Trail on the road: from the contact to where the axis meets the road.
+    const double lam = -head_w.z / es_w.z;
+    const Vec3<double> ground = head_w + lam * es_w;
+    const Vec3<double> heading = normalized(cross(af, Vec3<double>{0.0, 0.0, 1.0}));
+    const Vec3<double> gc = ground - tf.contact;
+    o.trail = norm(gc) * (dot(gc, heading) >= 0.0 ? 1.0 : -1.0);
+
+    // Squat angle in the plane of symmetry (frame x-z): rear contact projected on the plane, the
+    // intersection of the upper strand's line with the pivot-axle line, against the road's trace.
+    const Vec3<double> cr_f = rt * (tr.contact - origin);
+    const Vec3<double> road_dir_w = normalized(cross(ey_w, Vec3<double>{0.0, 0.0, 1.0}));
+    const Vec3<double> road_f = rt * road_dir_w;  // in the plane (y component zero)
+    const Vec3<double> up_f{-road_f.z, 0.0, road_f.x};
+    // Lines: P = O + s (axle - O) and Q = t1 + t du; solve in x-z.
+    const double ax1 = rear_axle_f.x, az1 = rear_axle_f.z;
+    const double det = ax1 * (-du.z) - az1 * (-du.x);
+    const double rx = t1u.x, rz = t1u.z;
+    const double s_par = (rx * (-du.z) - rz * (-du.x)) / det;
+    const double ix = s_par * ax1, iz = s_par * az1;
+    const double vx = ix - cr_f.x, vz = iz - cr_f.z;
+    o.squat_angle = std::atan2(vx * up_f.x + vz * up_f.z, vx * road_f.x + vz * road_f.z);
+  }
+}
+
+}  // namespace pitlane::eq

@@ -1,0 +1,533 @@
+// Validation of a vehicle description, the parameter-path registry, setups, and building the Model.
+#include "pitlane/solver/model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <sstream>
+
+#include "suspension.hpp"
+
+namespace pitlane {
+
+const char* unit_symbol(Unit unit) {
+  switch (unit) {
+    case Unit::none: return "1";
+    case Unit::m: return "m";
+    case Unit::kg: return "kg";
+    case Unit::kg_m2: return "kg m^2";
+    case Unit::n: return "N";
+    case Unit::n_per_m: return "N/m";
+    case Unit::rad: return "rad";
+    case Unit::pa: return "Pa";
+    case Unit::m2: return "m^2";
+    case Unit::m3: return "m^3";
+    case Unit::n_per_m2: return "N/m^2";
+    case Unit::n_per_m3: return "N/m^3";
+    case Unit::n_s_per_m: return "N s/m";
+    case Unit::n_m: return "N m";
+    case Unit::kg_per_m3: return "kg/m^3";
+    case Unit::one_per_rad: return "1/rad";
+    case Unit::count: return "count";
+  }
+  return "1";
+}
+
+namespace {
+
+std::string fmt_num(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+// Walks the schema keeping the dotted path; calls `on_number` / `on_integer` for every field.
+struct PathWalker {
+  std::vector<std::string> stack;
+  std::function<void(const std::string&, double&, Unit, Check)> on_number;
+  std::function<void(const std::string&, int&, Check)> on_integer;
+  std::function<void(const std::string&, std::vector<RateBreak>&)> on_breaks;
+  std::function<void(const std::string&, std::vector<double>&)> on_numbers;
+
+  std::string path(const char* leaf) const {
+    std::string p;
+    for (const auto& s : stack) p += s + ".";
+    return p + leaf;
+  }
+  void number(const char* name, double& v, Unit u, Check c) {
+    if (on_number) on_number(path(name), v, u, c);
+  }
+  void integer(const char* name, int& v, Check c) {
+    if (on_integer) on_integer(path(name), v, c);
+  }
+  void text(const char*, std::string&) {}
+  template <class F>
+  void section(const char* name, F&& fn) {
+    stack.emplace_back(name);
+    fn();
+    stack.pop_back();
+  }
+  template <class F>
+  void optional_section(const char* name, bool& present, F&& fn) {
+    if (present) section(name, fn);
+  }
+  void choice(const char*, int&, std::initializer_list<const char*>) {}
+  void numbers(const char* name, std::vector<double>& v, Unit) {
+    if (on_numbers) on_numbers(path(name), v);
+  }
+  void breaks(const char* name, std::vector<RateBreak>& b) {
+    if (on_breaks) on_breaks(path(name), b);
+  }
+  void adjustables(const char*, std::vector<Adjustable>&) {}
+};
+
+struct ParamRef {
+  double* number = nullptr;
+  int* integer = nullptr;
+  Unit unit = Unit::none;
+  Check check = Check::any;
+};
+
+std::map<std::string, ParamRef> registry(VehicleDescription& v) {
+  std::map<std::string, ParamRef> out;
+  PathWalker w;
+  w.on_number = [&](const std::string& p, double& x, Unit u, Check c) { out[p] = ParamRef{&x, nullptr, u, c}; };
+  w.on_integer = [&](const std::string& p, int& x, Check c) {
+    if (p != "schema_version") out[p] = ParamRef{nullptr, &x, Unit::count, c};
+  };
+  visit_vehicle(w, v);
+  return out;
+}
+
+const char* check_text(Check c) {
+  switch (c) {
+    case Check::positive: return "must be greater than zero";
+    case Check::non_negative: return "must not be negative";
+    case Check::unit_interval: return "must be between 0 and 1";
+    case Check::angle: return "must be an angle in radians between -pi and pi";
+    case Check::any: return "";
+  }
+  return "";
+}
+
+bool passes(Check c, double v) {
+  switch (c) {
+    case Check::positive: return v > 0.0;
+    case Check::non_negative: return v >= 0.0;
+    case Check::unit_interval: return v >= 0.0 && v <= 1.0;
+    case Check::angle: return std::abs(v) <= std::numbers::pi;
+    case Check::any: return true;
+  }
+  return true;
+}
+
+void check_inertia(const Inertia& i, const std::string& path, std::vector<Issue>& issues) {
+  if (!(i.ixx > 0 && i.iyy > 0 && i.izz > 0)) return;  // reported field by field
+  if (i.ixx * i.izz - i.ixz * i.ixz <= 0.0) {
+    issues.push_back({path, "inertia is not positive definite: ixx*izz must exceed ixz^2 (ixx " + fmt_num(i.ixx) +
+                                ", izz " + fmt_num(i.izz) + ", ixz " + fmt_num(i.ixz) + " kg m^2)"});
+    return;
+  }
+  // Principal moments of a real body satisfy the triangle inequality.
+  const double mean = 0.5 * (i.ixx + i.izz);
+  const double rad = std::sqrt(0.25 * (i.ixx - i.izz) * (i.ixx - i.izz) + i.ixz * i.ixz);
+  const double a = mean + rad, b = mean - rad, c = i.iyy;
+  const double tol = 1e-9 * (a + b + c);
+  if (a > b + c + tol || b > a + c + tol || c > a + b + tol)
+    issues.push_back({path, "inertia is not that of a real body: each principal moment must not exceed the sum of "
+                            "the other two (principal " + fmt_num(a) + ", " + fmt_num(b) + ", " + fmt_num(c) +
+                                " kg m^2)"});
+}
+
+double sprocket_radius(int teeth, double pitch) {
+  return pitch / (2.0 * std::sin(std::numbers::pi / teeth));
+}
+
+void to_matrix(const Inertia& i, double (&m)[3][3]) {
+  m[0][0] = i.ixx; m[0][1] = 0.0;   m[0][2] = -i.ixz;
+  m[1][0] = 0.0;   m[1][1] = i.iyy; m[1][2] = 0.0;
+  m[2][0] = -i.ixz; m[2][1] = 0.0;  m[2][2] = i.izz;
+}
+
+// Sum of bodies about their common centre of mass (parallel axes).
+BodyData combine(const std::vector<BodyData>& bodies) {
+  BodyData out;
+  for (const auto& b : bodies) {
+    out.mass += b.mass;
+    out.cg.x += b.mass * b.cg.x;
+    out.cg.y += b.mass * b.cg.y;
+    out.cg.z += b.mass * b.cg.z;
+  }
+  out.cg.x /= out.mass;
+  out.cg.y /= out.mass;
+  out.cg.z /= out.mass;
+  for (const auto& b : bodies) {
+    const double r[3] = {b.cg.x - out.cg.x, b.cg.y - out.cg.y, b.cg.z - out.cg.z};
+    const double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        out.inertia[i][j] += b.inertia[i][j] + b.mass * ((i == j ? r2 : 0.0) - r[i] * r[j]);
+  }
+  return out;
+}
+
+BodyData body_data(const RigidBody& b) {
+  BodyData out;
+  out.mass = b.mass;
+  out.cg = {b.cg.x, 0.0, b.cg.z};
+  to_matrix(b.inertia, out.inertia);
+  return out;
+}
+
+// Fills the derived constants that do not need the rear geometry.
+Model basic_model(const VehicleDescription& v) {
+  Model m;
+  m.description = v;
+  m.chassis = combine({body_data(v.frame), body_data(v.rider)});
+  m.front_assembly = body_data(v.front_assembly);
+  m.front_unsprung.mass = v.fork.unsprung_mass;
+  m.front_unsprung.cg = {v.fork.unsprung_cg_normal, 0.0, v.fork.unsprung_cg_along};
+  to_matrix(v.fork.unsprung_inertia, m.front_unsprung.inertia);
+  m.swingarm = body_data(v.swingarm.body);
+  m.total_mass = m.chassis.mass + m.front_assembly.mass + m.front_unsprung.mass + m.swingarm.mass +
+                 v.front_wheel.mass + v.rear_wheel.mass;
+  const double e = v.steering_head.rake;
+  m.head = {v.steering_head.point.x, 0.0, v.steering_head.point.z};
+  m.steer_axis = {-std::sin(e), 0.0, std::cos(e)};
+  m.fork_normal = {std::cos(e), 0.0, std::sin(e)};
+  m.front_radius = v.front_wheel.radius;
+  m.rear_radius = v.rear_wheel.radius;
+  m.front_crown = v.front_tire.crown_radius;
+  m.rear_crown = v.rear_tire.crown_radius;
+  m.sprocket_radius = sprocket_radius(v.transmission.sprocket_teeth, v.transmission.chain_pitch);
+  m.pinion_radius = sprocket_radius(v.transmission.pinion_teeth, v.transmission.chain_pitch);
+  return m;
+}
+
+// Solves the rear geometry for the swingarm angle at full extension and checks that the linkage
+// closes over the whole shock stroke. Adds issues on failure.
+void rear_setup(Model& m, std::vector<Issue>& issues) {
+  const VehicleDescription& v = m.description;
+  const Shock& sh = v.shock;
+  if (sh.mount == ShockMount::curve) {
+    const double z = sh.curve_axle_z / v.swingarm.length;
+    if (std::abs(z) >= 1.0) {
+      issues.push_back({"shock.curve_axle_z", "rear axle height " + fmt_num(sh.curve_axle_z) +
+                                                  " m cannot be reached by a swingarm of length " +
+                                                  fmt_num(v.swingarm.length) + " m"});
+      return;
+    }
+    m.swingarm_angle_extended = std::asin(z);
+    m.shock_length_extended = sh.curve.empty() ? 0.0 : sh.curve[0];
+    return;
+  }
+  m.shock_length_extended = sh.length;
+  if (sh.mount == ShockMount::linkage) {
+    const RearLinkage& lk = v.rear_linkage;
+    const double dx = lk.rocker_rod_point.x - lk.rocker_pivot.x, dz = lk.rocker_rod_point.z - lk.rocker_pivot.z;
+    m.rocker_rod_radius = std::hypot(dx, dz);
+    // Branch: the side of the line pivot -> rod's other end (swingarm horizontal) the rod point is on.
+    double kx = lk.rocker_pivot.x, kz = lk.rocker_pivot.z, px = lk.rod_mount.x, pz = lk.rod_mount.z;
+    const double ux = px - kx, uz = pz - kz;
+    const double side = -uz * dx + ux * dz;
+    m.linkage_branch = side >= 0.0 ? 1.0 : -1.0;
+    if (m.rocker_rod_radius <= 0.0) {
+      issues.push_back({"rear_linkage.rocker_rod_point", "the rocker's rod point coincides with its pivot"});
+      return;
+    }
+  }
+  // Scan the swingarm angle for the full-extension root of L(theta) = extended length, with the
+  // shock shortening as the axle rises (dL/dtheta < 0).
+  auto length_at = [&](double th, bool& ok) {
+    const auto g = suspension::rear_geometry(m, th);
+    ok = g.ok && std::isfinite(g.shock_length);
+    return g.shock_length;
+  };
+  double best = std::nan("");
+  const int n = 400;
+  const double lo = -1.2, hi = 1.2;
+  double prev_th = lo;
+  bool prev_ok = false;
+  double prev_f = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double th = lo + (hi - lo) * i / n;
+    bool ok = false;
+    const double f = length_at(th, ok) - sh.length;
+    if (ok && prev_ok && prev_f > 0.0 && f <= 0.0) {
+      double a = prev_th, b = th;
+      for (int k = 0; k < 80; ++k) {
+        const double mid = 0.5 * (a + b);
+        bool okm = false;
+        const double fm = length_at(mid, okm) - sh.length;
+        if (fm > 0.0) a = mid; else b = mid;
+      }
+      const double root = 0.5 * (a + b);
+      if (std::isnan(best) || std::abs(root) < std::abs(best)) best = root;
+    }
+    prev_th = th;
+    prev_ok = ok;
+    prev_f = f;
+  }
+  const std::string where = sh.mount == ShockMount::direct ? "shock.length" : "rear_linkage.rod_length";
+  if (std::isnan(best)) {
+    issues.push_back({where, "the rear suspension cannot reach full extension: no swingarm position gives a shock "
+                             "length of " + fmt_num(sh.length) + " m that shortens as the wheel rises"});
+    return;
+  }
+  m.swingarm_angle_extended = best;
+  // The whole stroke must be reachable: walk up from full extension until the stroke is used.
+  double th = best;
+  bool ok = true;
+  for (int i = 0; i < 2000; ++i) {
+    th += 0.0005;
+    const double len = length_at(th, ok);
+    if (!ok) break;
+    if (sh.length - len >= sh.stroke) break;
+  }
+  if (!ok)
+    issues.push_back({where, "the linkage locks before the shock has used its stroke of " + fmt_num(sh.stroke) + " m"});
+}
+
+void check_spring(const Spring& s, double stroke, const std::string& path, std::vector<Issue>& issues) {
+  if (s.progressive == ProgressiveKind::piecewise) {
+    double prev = 0.0;
+    for (size_t i = 0; i < s.breaks.size(); ++i) {
+      const auto& b = s.breaks[i];
+      const std::string p = path + ".progressive.breaks." + std::to_string(i);
+      if (!std::isfinite(b.travel) || b.travel <= prev || b.travel >= stroke)
+        issues.push_back({p + ".travel", "rate changes must come at increasing travels inside the stroke (0 to " +
+                                             fmt_num(stroke) + " m)"});
+      if (!std::isfinite(b.stiffness) || b.stiffness <= 0.0)
+        issues.push_back({p + ".stiffness", "must be greater than zero"});
+      prev = b.travel;
+    }
+    if (s.breaks.empty()) issues.push_back({path + ".progressive.breaks", "a piecewise spring needs at least one rate change"});
+  }
+  if (s.progressive == ProgressiveKind::polynomial && s.coefficients.empty())
+    issues.push_back({path + ".progressive.coefficients", "a polynomial spring needs at least one coefficient"});
+  if (s.air.present && s.air.area > 0.0 && s.air.volume > 0.0 && s.air.volume / s.air.area <= stroke)
+    issues.push_back({path + ".air.volume", "the air volume is used up before the end of the stroke (volume/area " +
+                                                fmt_num(s.air.volume / s.air.area) + " m, stroke " + fmt_num(stroke) +
+                                                " m)"});
+  // The spring must stiffen or hold: a force that falls with travel has no unique equilibrium.
+  for (int i = 0; i <= 20; ++i) {
+    const double x = stroke * i / 20.0, e = 1e-6;
+    const double k = (suspension::spring_force(s, x + e) - suspension::spring_force(s, x - e)) / (2 * e);
+    if (!(k > 0.0)) {
+      issues.push_back({path, "the spring force must grow with travel over the whole stroke; it falls at " +
+                                  fmt_num(x) + " m"});
+      break;
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
+  VehicleDescription v = vehicle;
+  std::vector<Issue> issues;
+  PathWalker w;
+  w.on_number = [&](const std::string& p, double& x, Unit, Check c) {
+    if (!std::isfinite(x))
+      issues.push_back({p, "must be a finite number"});
+    else if (!passes(c, x))
+      issues.push_back({p, std::string(check_text(c)) + " (got " + fmt_num(x) + ")"});
+  };
+  w.on_integer = [&](const std::string& p, int& x, Check c) {
+    if (!passes(c, x)) issues.push_back({p, std::string(check_text(c)) + " (got " + std::to_string(x) + ")"});
+  };
+  w.on_numbers = [&](const std::string& p, std::vector<double>& xs) {
+    for (size_t i = 0; i < xs.size(); ++i)
+      if (!std::isfinite(xs[i])) issues.push_back({p + "." + std::to_string(i), "must be a finite number"});
+  };
+  visit_vehicle(w, v);
+  if (!issues.empty()) return issues;  // the cross checks below assume finite values
+
+  if (v.schema_version != 1)
+    issues.push_back({"schema_version", "this pitlane reads vehicle schema version 1 (got " +
+                                            std::to_string(v.schema_version) + ")"});
+  check_inertia(v.frame.inertia, "frame.inertia", issues);
+  check_inertia(v.rider.inertia, "rider.inertia", issues);
+  check_inertia(v.front_assembly.inertia, "front_assembly.inertia", issues);
+  check_inertia(v.fork.unsprung_inertia, "fork.unsprung.inertia", issues);
+  check_inertia(v.swingarm.body.inertia, "swingarm.inertia", issues);
+  auto wheel_inertia = [&](const Wheel& wh, const char* path) {
+    if (wh.spin_inertia > 2.0 * wh.diametral_inertia + 1e-12)
+      issues.push_back({std::string(path) + ".spin_inertia",
+                        "a wheel's spin inertia cannot exceed twice its diametral inertia (spin " +
+                            fmt_num(wh.spin_inertia) + ", diametral " + fmt_num(wh.diametral_inertia) + " kg m^2)"});
+  };
+  wheel_inertia(v.front_wheel, "wheels.front");
+  wheel_inertia(v.rear_wheel, "wheels.rear");
+  auto crown = [&](const Tire& t, const Wheel& wh, const char* path) {
+    if (t.crown_radius >= wh.radius)
+      issues.push_back({std::string(path) + ".crown_radius", "the crown radius (" + fmt_num(t.crown_radius) +
+                                                               " m) must be smaller than the wheel radius (" +
+                                                               fmt_num(wh.radius) + " m)"});
+  };
+  crown(v.front_tire, v.front_wheel, "tires.front");
+  crown(v.rear_tire, v.rear_wheel, "tires.rear");
+  if (v.steering_head.rake <= 0.0 || v.steering_head.rake >= 1.2)
+    issues.push_back({"steering_head.rake", "rake must be between 0 and 1.2 rad (about 69 deg); got " +
+                                                fmt_num(v.steering_head.rake)});
+  if (v.fork.stroke >= v.fork.offset_z)
+    issues.push_back({"fork.stroke", "the fork stroke (" + fmt_num(v.fork.stroke) +
+                                         " m) would lift the axle above the steering head (offset_z " +
+                                         fmt_num(v.fork.offset_z) + " m)"});
+  auto stops = [&](const BumpStops& s, double stroke, const std::string& path) {
+    if (s.bottoming_clearance >= stroke)
+      issues.push_back({path + ".bump_stops.bottoming_clearance",
+                        "the bottoming stop must engage inside the stroke (clearance " +
+                            fmt_num(s.bottoming_clearance) + " m, stroke " + fmt_num(stroke) + " m)"});
+  };
+  stops(v.fork.stops, v.fork.stroke, "fork");
+  stops(v.shock.stops, v.shock.stroke, "shock");
+  check_spring(v.fork.spring, v.fork.stroke, "fork.spring", issues);
+  check_spring(v.shock.spring, v.shock.stroke, "shock.spring", issues);
+  if (v.shock.mount != ShockMount::curve && v.shock.stroke >= v.shock.length)
+    issues.push_back({"shock.stroke", "the shock stroke (" + fmt_num(v.shock.stroke) +
+                                          " m) must be shorter than its length (" + fmt_num(v.shock.length) + " m)"});
+  if (v.shock.mount == ShockMount::linkage && !v.has_rear_linkage)
+    issues.push_back({"rear_linkage", "a shock mounted through a linkage needs the rear_linkage section"});
+  if (v.shock.mount == ShockMount::curve) {
+    if (v.shock.curve.size() < 2) {
+      issues.push_back({"shock.curve", "the curve needs at least the extended length and a slope (two coefficients)"});
+    } else {
+      if (v.shock.curve[0] <= v.shock.stroke)
+        issues.push_back({"shock.curve.0", "the extended shock length must exceed its stroke"});
+      if (v.shock.curve[1] >= 0.0)
+        issues.push_back({"shock.curve.1", "the shock must shorten as the wheel rises (negative slope)"});
+    }
+  }
+  if (v.transmission.pinion_teeth < 8 || v.transmission.sprocket_teeth < 8)
+    issues.push_back({"transmission", "pinion and sprocket need at least 8 teeth"});
+  for (size_t i = 0; i < v.adjustables.size(); ++i) {
+    const Adjustable& a = v.adjustables[i];
+    const std::string p = "adjustables." + std::to_string(i);
+    auto value = get_parameter(v, a.path);
+    if (!value) {
+      issues.push_back({p + ".path", "'" + a.path + "' is not a numeric parameter of this vehicle"});
+      continue;
+    }
+    if (!std::isfinite(a.min) || !std::isfinite(a.max) || a.min >= a.max)
+      issues.push_back({p, "min must be smaller than max"});
+    else if (*value < a.min - 1e-12 * std::abs(a.min) || *value > a.max + 1e-12 * std::abs(a.max))
+      issues.push_back({p, "the vehicle's own value of " + a.path + " (" + fmt_num(*value) +
+                               ") lies outside the adjustable range [" + fmt_num(a.min) + ", " + fmt_num(a.max) + "]"});
+    if (!std::isfinite(a.step) || a.step < 0.0) issues.push_back({p + ".step", "must not be negative"});
+    for (size_t k = 0; k < a.values.size(); ++k)
+      if (!std::isfinite(a.values[k]) || a.values[k] < a.min || a.values[k] > a.max)
+        issues.push_back({p + ".values." + std::to_string(k), "catalogue values must lie inside [min, max]"});
+  }
+  if (!issues.empty()) return issues;
+
+  Model m = basic_model(v);
+  const double centre_gap = std::hypot(v.transmission.pinion_x + v.swingarm.length, v.transmission.pinion_z);
+  if (centre_gap <= m.sprocket_radius + m.pinion_radius)
+    issues.push_back({"transmission.pinion_x", "the pinion overlaps the rear sprocket"});
+  rear_setup(m, issues);
+  return issues;
+}
+
+Result<Model> build_model(const VehicleDescription& vehicle) {
+  std::vector<Issue> issues = validate_vehicle(vehicle);
+  if (!issues.empty()) {
+    const std::string msg = issues.size() == 1 ? "the vehicle has an invalid value"
+                                               : "the vehicle has " + std::to_string(issues.size()) + " invalid values";
+    return fail("invalid_vehicle", msg, std::move(issues));
+  }
+  Model m = basic_model(vehicle);
+  rear_setup(m, issues);
+  return m;
+}
+
+std::vector<ParameterInfo> list_parameters(VehicleDescription& vehicle) {
+  std::vector<ParameterInfo> out;
+  for (auto& [path, ref] : registry(vehicle)) out.push_back({path, ref.unit, ref.check});
+  return out;
+}
+
+Result<double> get_parameter(const VehicleDescription& vehicle, const std::string& path) {
+  VehicleDescription copy = vehicle;
+  auto reg = registry(copy);
+  auto it = reg.find(path);
+  if (it == reg.end()) return fail("unknown_parameter", "'" + path + "' is not a numeric parameter of the vehicle", {{path, "unknown parameter"}});
+  return it->second.number ? *it->second.number : static_cast<double>(*it->second.integer);
+}
+
+Result<void> set_parameter(VehicleDescription& vehicle, const std::string& path, double value) {
+  auto reg = registry(vehicle);
+  auto it = reg.find(path);
+  if (it == reg.end()) return fail("unknown_parameter", "'" + path + "' is not a numeric parameter of the vehicle", {{path, "unknown parameter"}});
+  if (!std::isfinite(value)) return fail("invalid_parameter", path + " must be a finite number", {{path, "must be a finite number"}});
+  if (it->second.number) {
+    *it->second.number = value;
+  } else {
+    if (std::abs(value - std::round(value)) > 1e-9)
+      return fail("invalid_parameter", path + " must be a whole number", {{path, "must be a whole number (got " + fmt_num(value) + ")"}});
+    *it->second.integer = static_cast<int>(std::lround(value));
+  }
+  return {};
+}
+
+const Adjustable* find_adjustable(const VehicleDescription& vehicle, const std::string& path) {
+  for (const auto& a : vehicle.adjustables)
+    if (a.path == path) return &a;
+  return nullptr;
+}
+
+double nearest_settable(const Adjustable& a, double value) {
+  if (!a.values.empty()) {
+    double best = a.values.front();
+    for (double v : a.values)
+      if (std::abs(v - value) < std::abs(best - value)) best = v;
+    return best;
+  }
+  double v = std::clamp(value, a.min, a.max);
+  if (a.step > 0.0) {
+    v = a.min + std::round((v - a.min) / a.step) * a.step;
+    if (v > a.max + 1e-12) v -= a.step;
+  }
+  return v;
+}
+
+Result<VehicleDescription> apply_setup(const VehicleDescription& vehicle, const Setup& setup, SetupMode mode) {
+  VehicleDescription out = vehicle;
+  std::vector<Issue> issues;
+  for (const auto& [path, value] : setup) {
+    if (!std::isfinite(value)) {
+      issues.push_back({path, "must be a finite number"});
+      continue;
+    }
+    if (mode == SetupMode::pit_lane) {
+      const Adjustable* a = find_adjustable(vehicle, path);
+      if (!a) {
+        issues.push_back({path, "'" + path + "' is not an adjustable of this vehicle"});
+        continue;
+      }
+      const double scale = std::max({std::abs(a->min), std::abs(a->max), 1e-12});
+      if (value < a->min - 1e-9 * scale || value > a->max + 1e-9 * scale) {
+        issues.push_back({path, fmt_num(value) + " is outside the range [" + fmt_num(a->min) + ", " + fmt_num(a->max) + "]"});
+        continue;
+      }
+      if (!a->values.empty() || a->step > 0.0) {
+        const double n = nearest_settable(*a, value);
+        if (std::abs(n - value) > 1e-9 * scale) {
+          issues.push_back({path, fmt_num(value) + " cannot be set: the nearest available value is " + fmt_num(n)});
+          continue;
+        }
+      }
+    }
+    auto r = set_parameter(out, path, value);
+    if (!r) issues.push_back({path, r.error().issues.empty() ? r.error().message : r.error().issues[0].message});
+  }
+  if (!issues.empty())
+    return fail("invalid_setup", issues.size() == 1 ? "the setup has an invalid value"
+                                                    : "the setup has " + std::to_string(issues.size()) + " invalid values",
+                std::move(issues));
+  return out;
+}
+
+}  // namespace pitlane

@@ -1,0 +1,579 @@
+// The trim solver: Newton's method with the exact Jacobian of the templated equilibrium, a line
+// search, warm starts, continuation for hard conditions and the diagnosis of failures.
+#include "pitlane/solver/trim.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+
+#include "equilibrium.hpp"
+
+namespace pitlane {
+
+namespace {
+
+using Dual = ad::Dual<kUnknowns>;
+using Vec = Eigen::Matrix<double, kUnknowns, 1>;
+using Mat = Eigen::Matrix<double, kUnknowns, kUnknowns>;
+
+constexpr std::array<QuantityInfo, kQuantityCount> kTable{{
+    {"wheelbase", Unit::m, "distance between the front and rear tyre contact points on the road"},
+    {"caster", Unit::rad, "angle between the steering axis and the road normal, in the frame's plane of symmetry (rake - pitch)"},
+    {"normal_trail", Unit::m, "perpendicular distance from the front contact point to the steering axis, > 0 behind it"},
+    {"trail", Unit::m, "distance on the road from the front contact point to where the steering axis meets the road, > 0 when the contact is behind it"},
+    {"squat_angle", Unit::rad, "in the plane of symmetry, angle to the road of the line through the rear contact point and the intersection of the upper chain strand's line with the swingarm line (pivot-axle)"},
+    {"transfer_angle", Unit::rad, "atan(cog_height / wheelbase)"},
+    {"anti_squat_ratio", Unit::none, "tan(squat_angle) / tan(transfer_angle)"},
+    {"cog_height", Unit::m, "height above the road of the centre of mass of vehicle and rider"},
+    {"pitch", Unit::rad, "rotation of the frame about its lateral axis from the design attitude, > 0 nose down"},
+    {"roll", Unit::rad, "lean of the frame, > 0 leaning left"},
+    {"steer", Unit::rad, "steer angle about the steering axis, > 0 bars turned left"},
+    {"yaw", Unit::rad, "heading of the frame relative to the velocity of the centre of mass, > 0 nose left"},
+    {"front_travel", Unit::m, "fork compression from full extension, along the legs"},
+    {"rear_shock_travel", Unit::m, "shock compression from full extension"},
+    {"rear_wheel_travel", Unit::m, "rise of the rear axle relative to the frame from full extension, along the frame's z"},
+    {"swingarm_angle", Unit::rad, "angle of the pivot-axle line below the frame's x axis"},
+    {"front_load", Unit::n, "front tyre normal load"},
+    {"rear_load", Unit::n, "rear tyre normal load"},
+    {"front_longitudinal_force", Unit::n, "front tyre force along the wheel's heading on the road, > 0 driving"},
+    {"rear_longitudinal_force", Unit::n, "rear tyre force along the wheel's heading on the road, > 0 driving"},
+    {"front_lateral_force", Unit::n, "front tyre force on the road perpendicular to the heading, > 0 to the left"},
+    {"rear_lateral_force", Unit::n, "rear tyre force on the road perpendicular to the heading, > 0 to the left"},
+    {"front_camber", Unit::rad, "angle of the front wheel plane from the road normal, > 0 leaning left"},
+    {"rear_camber", Unit::rad, "angle of the rear wheel plane from the road normal, > 0 leaning left"},
+    {"front_sideslip", Unit::rad, "front tyre sideslip angle, > 0 when the tyre pushes to the left"},
+    {"rear_sideslip", Unit::rad, "rear tyre sideslip angle, > 0 when the tyre pushes to the left"},
+    {"front_slip_ratio", Unit::none, "front longitudinal slip (wheel speed - ground speed)/ground speed, > 0 driving"},
+    {"rear_slip_ratio", Unit::none, "rear longitudinal slip (wheel speed - ground speed)/ground speed, > 0 driving"},
+    {"front_spring_force", Unit::n, "fork spring force (coil and air, both legs), compressive > 0"},
+    {"rear_spring_force", Unit::n, "shock spring force (coil and air) at the shock, compressive > 0"},
+    {"front_stop_force", Unit::n, "fork bump-stop force: > 0 bottoming, < 0 top-out"},
+    {"rear_stop_force", Unit::n, "shock bump-stop force: > 0 bottoming, < 0 top-out"},
+    {"chain_tension", Unit::n, "tension of the upper chain strand (drive)"},
+    {"chain_tension_lower", Unit::n, "tension of the lower chain strand (engine braking)"},
+    {"steering_torque", Unit::n_m, "torque the rider applies to the handlebars about the steering axis, > 0 turning them left"},
+    {"drive_torque", Unit::n_m, "chain torque on the rear wheel, > 0 driving, < 0 engine braking"},
+    {"front_brake_torque", Unit::n_m, "front brake torque"},
+    {"rear_brake_torque", Unit::n_m, "rear brake torque"},
+    {"front_grip_usage", Unit::none, "front tyre force over its peak force, combined: sqrt((Fx/Dx)^2 + (Fy/Dy)^2)"},
+    {"rear_grip_usage", Unit::none, "rear tyre force over its peak force, combined: sqrt((Fx/Dx)^2 + (Fy/Dy)^2)"},
+    {"pivot_height", Unit::m, "height of the swingarm pivot above the road"},
+}};
+
+constexpr std::array<double, kUnknowns> kStepCap = {0.5, 3.0, 3.0, 0.5, 0.5, 0.5, 3.0, 20.0, 20.0, 1e9, 1e9};
+
+// A converged state far outside what a motorcycle on its tyres does (a slide, bars on the lock) is
+// a spurious root of the equations: the solver then takes the continuation path instead.
+bool plausible(const TrimState& x) {
+  return std::abs(x[u_yaw]) < 0.35 && std::abs(x[u_steer]) < 0.6 && std::abs(x[u_front_slip]) < 0.6 &&
+         std::abs(x[u_rear_slip]) < 0.6 && std::abs(x[u_roll]) < 1.3 && std::abs(x[u_pitch]) < 0.5;
+}
+
+// Scale of each unknown, so the Newton matrix is well balanced: m, rad, rad, rad, rad, m, rad, 1, 1,
+// N m, N (set per model).
+Vec unknown_scales(const Model& m) {
+  Vec d;
+  d << 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.01, 0.01, 10.0, m.total_mass * m.gravity;
+  return d;
+}
+
+void residual_double(const Model& m, const Condition& c, const TrimState& x, std::array<double, kUnknowns>& r,
+                     eq::Outputs* out = nullptr) {
+  eq::equilibrium<double>(m, c, x, r, out);
+}
+
+// Residual and Jacobian with respect to the scaled unknowns x_i / d_i.
+void residual_jacobian(const Model& m, const Condition& c, const TrimState& x, const Vec& scale, Vec& r, Mat& j) {
+  std::array<Dual, kUnknowns> xd;
+  for (int i = 0; i < kUnknowns; ++i) {
+    xd[i] = Dual(x[i]);
+    xd[i].d[i] = scale[i];
+  }
+  std::array<Dual, kUnknowns> rd;
+  eq::equilibrium<Dual>(m, c, xd, rd, nullptr);
+  for (int i = 0; i < kUnknowns; ++i) {
+    r[i] = rd[i].v;
+    for (int k = 0; k < kUnknowns; ++k) j(i, k) = rd[i].d[k];
+  }
+}
+
+double max_abs(const std::array<double, kUnknowns>& r) {
+  double v = 0.0;
+  for (double e : r) {
+    if (!std::isfinite(e)) return std::numeric_limits<double>::infinity();
+    v = std::max(v, std::abs(e));
+  }
+  return v;
+}
+double sum_sq(const std::array<double, kUnknowns>& r) {
+  double v = 0.0;
+  for (double e : r) v += e * e;
+  return std::isfinite(v) ? v : std::numeric_limits<double>::infinity();
+}
+
+struct NewtonOutcome {
+  bool converged = false;
+  int iterations = 0;
+  double residual = 0.0;
+};
+
+// Newton's method with the exact Jacobian, a step limit and a backtracking line search on |r|^2.
+NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt) {
+  const Vec scale = unknown_scales(m);
+  std::array<double, kUnknowns> r{};
+  residual_double(m, c, x, r);
+  NewtonOutcome out;
+  double f = sum_sq(r);
+  out.residual = max_abs(r);
+  if (out.residual < opt.tolerance) {
+    out.converged = true;
+    return out;
+  }
+  Vec rv;
+  Mat jac;
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    residual_jacobian(m, c, x, scale, rv, jac);
+    Eigen::PartialPivLU<Mat> lu(jac);
+    Vec dz = -lu.solve(rv);
+    if (!dz.allFinite()) return out;
+    // Limit the step (scaled units): 50 mm on lengths, 0.3 rad on roll, pitch and the swingarm,
+    // 0.05 rad on yaw and steer, 0.2 on slips.
+    double limit = 1.0;
+    for (int i = 0; i < kUnknowns; ++i) limit = std::min(limit, kStepCap[i] / std::max(std::abs(dz[i]), 1e-300));
+    double alpha = std::min(1.0, limit);
+    TrimState trial{};
+    std::array<double, kUnknowns> rt{};
+    bool accepted = false;
+    for (int ls = 0; ls < 14; ++ls) {
+      for (int i = 0; i < kUnknowns; ++i) trial[i] = x[i] + alpha * dz[i] * scale[i];
+      residual_double(m, c, trial, rt);
+      const double ft = sum_sq(rt);
+      if (ft <= f * (1.0 - 1e-4 * alpha)) {
+        accepted = true;
+        f = ft;
+        break;
+      }
+      alpha *= 0.5;
+    }
+    ++out.iterations;
+    if (std::getenv("PITLANE_DEBUG")) {
+      std::fprintf(stderr, "it %d alpha %.3g accepted %d f %.3e limit %.3g\n x:", it, alpha, accepted, f, limit);
+      for (double e : x) std::fprintf(stderr, " %.4g", e);
+      std::fprintf(stderr, "\n dz:");
+      for (int i = 0; i < kUnknowns; ++i) std::fprintf(stderr, " %.3g", dz[i]);
+      std::fprintf(stderr, "\n");
+    }
+    if (!accepted) return out;
+    x = trial;
+    r = rt;
+    out.residual = max_abs(r);
+    if (out.residual < opt.tolerance) {
+      out.converged = true;
+      return out;
+    }
+  }
+  return out;
+}
+
+// A first estimate of the trim from the design geometry: static load split with rigid load
+// transfer, springs deflected by it, roll from the thin-tyre balance.
+TrimState initial_guess(const Model& m, const Condition& c) {
+  const VehicleDescription& d = m.description;
+  const double g = m.gravity, mass = m.total_mass;
+  TrimState x{};
+  const double lean = std::atan2(c.ay, g);
+  x[u_roll] = lean;
+  const double ar = d.swingarm.length;
+  const double sw = m.swingarm_angle_extended;
+  const double rear_axle_x = -ar * std::cos(sw);
+  const double e = d.steering_head.rake;
+  const double front_axle_x = m.head.x + d.fork.offset_x * std::cos(e) + d.fork.offset_z * std::sin(e);
+  const double p = front_axle_x - rear_axle_x;
+  // Centre of mass ahead of the rear axle and its height, roughly.
+  double mx = m.chassis.mass * m.chassis.cg.x + m.front_assembly.mass * m.front_assembly.cg.x +
+              (m.front_unsprung.mass + d.front_wheel.mass) * front_axle_x +
+              (m.swingarm.mass * 0.5 + d.rear_wheel.mass) * rear_axle_x;
+  mx /= mass;
+  const double b = mx - rear_axle_x;
+  const double h = 0.55;
+  const double vert = g;
+  const double drag = 0.5 * d.aero.air_density * c.speed * c.speed * d.aero.cda;
+  const double long_force = mass * c.ax + drag;
+  double nf = mass * (vert * b - c.ax * h) / p;
+  nf = std::clamp(nf, 0.1 * mass * g, 0.9 * mass * g);
+  const double nr = mass * g - nf;
+  const double cl = std::cos(lean);
+  auto travel = [](const Spring& s, double force, double stroke) {
+    return std::clamp((force - s.preload) / s.stiffness, 0.0, 0.9 * stroke);
+  };
+  x[u_fork_travel] = travel(d.fork.spring, (nf / cl) * std::cos(e) - (m.front_unsprung.mass + d.front_wheel.mass) * g, d.fork.stroke);
+  // Rear: a motion ratio of about 2 from wheel to shock.
+  const double shock_travel = travel(d.shock.spring, 2.0 * (nr / cl - d.rear_wheel.mass * g), d.shock.stroke);
+  const double wheel_travel = 2.0 * shock_travel;
+  x[u_swingarm_angle] = std::asin(std::clamp(std::sin(sw) + wheel_travel / ar, -0.9, 0.9));
+  const double pen_r = (nr / cl) / d.rear_tire.radial_stiffness;
+  const double rt = m.rear_crown, rr = m.rear_radius;
+  const double axle_height = (rr - rt) * cl + rt - pen_r;
+  x[u_pivot_height] = axle_height - ar * std::sin(x[u_swingarm_angle]) * cl;
+  // Kinematic steer and yaw for the path curvature, tyres without slip.
+  const double curv = c.speed > 0.0 ? c.ay / (c.speed * c.speed) : 0.0;
+  x[u_steer] = curv * p * cl / std::cos(e);
+  x[u_yaw] = -curv * b;
+  // Pitch that puts the front axle at its loaded height (the geometry is nearly linear in pitch).
+  const double pen_f = (nf / cl) / d.front_tire.radial_stiffness;
+  const double front_height = (m.front_radius - m.front_crown) * cl + m.front_crown - pen_f;
+  for (int k = 0; k < 3; ++k) {
+    const double e = 1e-4;
+    eq::Outputs o0, o1;
+    std::array<double, kUnknowns> r{};
+    TrimState xe = x;
+    xe[u_pitch] += e;
+    eq::equilibrium<double>(m, c, x, r, &o0);
+    eq::equilibrium<double>(m, c, xe, r, &o1);
+    const double slope = (o1.front_axle.z - o0.front_axle.z) / e;
+    if (std::abs(slope) < 1e-6) break;
+    x[u_pitch] -= (o0.front_axle.z - front_height) / slope;
+  }
+  if (long_force >= 0.0) {
+    x[u_effort] = long_force * m.rear_radius / m.sprocket_radius;
+    x[u_rear_slip] = long_force / (d.rear_tire.mf.pkx1 * nr);
+  } else {
+    x[u_effort] = long_force;
+    x[u_front_slip] = c.front_brake_share * long_force / (d.front_tire.mf.pkx1 * nf);
+    x[u_rear_slip] = (1.0 - c.front_brake_share) * long_force / (d.rear_tire.mf.pkx1 * nr);
+  }
+  return x;
+}
+
+// Slope of the tyre's force against its slip at the trimmed state: <= 0 means past the peak.
+bool past_peak(const Tire& t, double load, double kappa, double alpha, double gamma) {
+  const double e = 1e-6;
+  const auto a = tire::magic_formula<double>(t.mf, load, kappa + e, alpha, gamma);
+  const auto b = tire::magic_formula<double>(t.mf, load, kappa - e, alpha, gamma);
+  const auto cc = tire::magic_formula<double>(t.mf, load, kappa, alpha + e, gamma);
+  const auto dd = tire::magic_formula<double>(t.mf, load, kappa, alpha - e, gamma);
+  return (a.fx - b.fx) <= 0.0 || (cc.fy - dd.fy) <= 0.0;
+}
+
+void fill_quantities(const Model& m, const Condition& c, TrimResult& res) {
+  std::array<double, kUnknowns> r{};
+  eq::Outputs o;
+  residual_double(m, c, res.state, r, &o);
+  const TrimState& x = res.state;
+  auto set = [&](Q q, double v) { res.quantities[static_cast<int>(q)] = v; };
+  const double wb = la::norm(o.front_contact - o.rear_contact);
+  set(Q::wheelbase, wb);
+  set(Q::caster, o.caster);
+  set(Q::normal_trail, o.normal_trail);
+  set(Q::trail, o.trail);
+  set(Q::squat_angle, o.squat_angle);
+  const double transfer = std::atan(o.cog.z / wb);
+  set(Q::transfer_angle, transfer);
+  set(Q::anti_squat_ratio, std::tan(o.squat_angle) / std::tan(transfer));
+  set(Q::cog_height, o.cog.z);
+  set(Q::pitch, x[u_pitch]);
+  set(Q::roll, x[u_roll]);
+  set(Q::steer, x[u_steer]);
+  set(Q::yaw, x[u_yaw]);
+  set(Q::front_travel, x[u_fork_travel]);
+  set(Q::rear_shock_travel, o.shock_travel);
+  set(Q::rear_wheel_travel, o.wheel_travel);
+  set(Q::swingarm_angle, -x[u_swingarm_angle]);
+  set(Q::front_load, o.front_load);
+  set(Q::rear_load, o.rear_load);
+  set(Q::front_longitudinal_force, o.front_fx);
+  set(Q::rear_longitudinal_force, o.rear_fx);
+  set(Q::front_lateral_force, o.front_fy);
+  set(Q::rear_lateral_force, o.rear_fy);
+  set(Q::front_camber, o.front_camber);
+  set(Q::rear_camber, o.rear_camber);
+  set(Q::front_sideslip, o.front_sideslip);
+  set(Q::rear_sideslip, o.rear_sideslip);
+  set(Q::front_slip_ratio, x[u_front_slip]);
+  set(Q::rear_slip_ratio, x[u_rear_slip]);
+  set(Q::front_spring_force, o.front_spring);
+  set(Q::rear_spring_force, o.rear_spring);
+  set(Q::front_stop_force, o.front_stop);
+  set(Q::rear_stop_force, o.rear_stop);
+  set(Q::chain_tension, o.chain_upper);
+  set(Q::chain_tension_lower, o.chain_lower);
+  set(Q::steering_torque, x[u_steer_torque]);
+  set(Q::drive_torque, o.drive_torque);
+  set(Q::front_brake_torque, o.front_brake);
+  set(Q::rear_brake_torque, o.rear_brake);
+  set(Q::front_grip_usage, std::hypot(o.front_fx / o.front_dx, o.front_fy / o.front_dy));
+  set(Q::rear_grip_usage, std::hypot(o.rear_fx / o.rear_dx, o.rear_fy / o.rear_dy));
+  set(Q::pivot_height, x[u_pivot_height]);
+
+  const VehicleDescription& d = m.description;
+  res.flags.clear();
+  if (x[u_fork_travel] < 0.0) res.flags.push_back("front_topped_out");
+  if (x[u_fork_travel] > d.fork.stroke - d.fork.stops.bottoming_clearance) res.flags.push_back("front_bottomed");
+  if (o.shock_travel < 0.0) res.flags.push_back("rear_topped_out");
+  if (o.shock_travel > d.shock.stroke - d.shock.stops.bottoming_clearance) res.flags.push_back("rear_bottomed");
+}
+
+std::string describe(const Condition& c) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "speed %.2f m/s, ax %.2f m/s^2, ay %.2f m/s^2", c.speed, c.ax, c.ay);
+  return (c.name.empty() ? std::string() : "'" + c.name + "' (") + buf + (c.name.empty() ? "" : ")");
+}
+
+Condition scaled(const Condition& c, double lambda) {
+  Condition s = c;
+  s.ax = c.ax * lambda;
+  s.ay = c.ay * lambda;
+  return s;
+}
+
+// Classifies a converged state; returns ok or the failure it shows.
+TrimStatus classify(const Model& m, const Condition& c, const TrimResult& res, std::string& why) {
+  if (res[Q::front_load] <= 0.0) {
+    why = "the front wheel lifts (wheelie): the equilibrium would need a front load of " +
+          std::to_string(static_cast<int>(std::lround(res[Q::front_load]))) + " N";
+    return TrimStatus::wheelie;
+  }
+  if (res[Q::rear_load] <= 0.0) {
+    why = "the rear wheel lifts (stoppie): the equilibrium would need a rear load of " +
+          std::to_string(static_cast<int>(std::lround(res[Q::rear_load]))) + " N";
+    return TrimStatus::stoppie;
+  }
+  const VehicleDescription& d = m.description;
+  const bool front_peak = past_peak(d.front_tire, res[Q::front_load], res[Q::front_slip_ratio], res[Q::front_sideslip], res[Q::front_camber]);
+  const bool rear_peak = past_peak(d.rear_tire, res[Q::rear_load], res[Q::rear_slip_ratio], res[Q::rear_sideslip], res[Q::rear_camber]);
+  if (front_peak || rear_peak) {
+    why = std::string("the ") + (front_peak ? "front" : "rear") +
+          " tyre is past its peak force: it cannot hold this condition (friction limit)";
+    return TrimStatus::friction_limit;
+  }
+  eq::Outputs o;
+  std::array<double, kUnknowns> r{};
+  residual_double(m, c, res.state, r, &o);
+  if (!o.linkage_ok) {
+    why = "the rear linkage cannot close at this swingarm position (impossible geometry)";
+    return TrimStatus::impossible_geometry;
+  }
+  return TrimStatus::ok;
+}
+
+char fmt_buf[64];
+std::string num(double v, int digits = 2) {
+  std::snprintf(fmt_buf, sizeof fmt_buf, "%.*f", digits, v);
+  return fmt_buf;
+}
+
+}  // namespace
+
+const std::array<QuantityInfo, kQuantityCount>& quantity_table() { return kTable; }
+
+std::optional<Q> quantity_by_name(std::string_view name) {
+  for (int i = 0; i < kQuantityCount; ++i)
+    if (kTable[i].name == name) return static_cast<Q>(i);
+  return std::nullopt;
+}
+
+std::string_view status_code(TrimStatus s) {
+  switch (s) {
+    case TrimStatus::ok: return "ok";
+    case TrimStatus::wheelie: return "wheelie";
+    case TrimStatus::stoppie: return "stoppie";
+    case TrimStatus::friction_limit: return "friction_limit";
+    case TrimStatus::invalid_condition: return "invalid_condition";
+    case TrimStatus::impossible_geometry: return "impossible_geometry";
+    case TrimStatus::no_convergence: return "no_convergence";
+  }
+  return "no_convergence";
+}
+
+std::vector<Issue> validate_condition(const Condition& c) {
+  std::vector<Issue> issues;
+  auto finite = [&](const char* p, double v) {
+    if (!std::isfinite(v)) issues.push_back({p, "must be a finite number"});
+    return std::isfinite(v);
+  };
+  if (finite("speed", c.speed) && c.speed < 0.0) issues.push_back({"speed", "must not be negative"});
+  if (finite("speed", c.speed) && c.speed > 150.0) issues.push_back({"speed", "must be at most 150 m/s (540 km/h)"});
+  if (finite("ax", c.ax) && std::abs(c.ax) > 50.0) issues.push_back({"ax", "must be within +-50 m/s^2 (about 5 g)"});
+  if (finite("ay", c.ay) && std::abs(c.ay) > 50.0) issues.push_back({"ay", "must be within +-50 m/s^2 (about 5 g)"});
+  if (std::isfinite(c.speed) && std::isfinite(c.ay) && c.ay != 0.0 && c.speed <= 0.0)
+    issues.push_back({"ay", "a lateral acceleration needs a speed above zero"});
+  if (finite("front_brake_share", c.front_brake_share) && (c.front_brake_share < 0.0 || c.front_brake_share > 1.0))
+    issues.push_back({"front_brake_share", "must be between 0 and 1"});
+  if (finite("engine_brake_share", c.engine_brake_share) && (c.engine_brake_share < 0.0 || c.engine_brake_share > 1.0))
+    issues.push_back({"engine_brake_share", "must be between 0 and 1"});
+  return issues;
+}
+
+TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt, const TrimState* warm) {
+  TrimResult res;
+  res.condition = c;
+  if (auto issues = validate_condition(c); !issues.empty()) {
+    res.status = TrimStatus::invalid_condition;
+    res.message = "invalid condition: " + issues[0].path + " " + issues[0].message;
+    for (size_t i = 1; i < issues.size(); ++i) res.message += "; " + issues[i].path + " " + issues[i].message;
+    return res;
+  }
+  TrimState x = warm ? *warm : initial_guess(m, c);
+  NewtonOutcome nt = newton(m, c, x, opt);
+  int total_iterations = nt.iterations;
+  if (nt.converged && !plausible(x)) nt.converged = false;
+  if (!nt.converged && warm) {  // a poor neighbour: start again from the estimate
+    x = initial_guess(m, c);
+    nt = newton(m, c, x, opt);
+    total_iterations += nt.iterations;
+    if (nt.converged && !plausible(x)) nt.converged = false;
+  }
+  double lambda_good = 1.0;
+  TrimState x_good = x;
+  if (!nt.converged) {
+    // Continuation in the accelerations from straight running at this speed.
+    Condition c0 = scaled(c, 0.0);
+    x_good = initial_guess(m, c0);
+    NewtonOutcome n0 = newton(m, c0, x_good, opt);
+    total_iterations += n0.iterations;
+    if (!n0.converged) {
+      res.status = TrimStatus::no_convergence;
+      res.iterations = total_iterations;
+      res.residual = n0.residual;
+      res.state = x_good;
+      res.message = "no equilibrium found even in straight running at " + num(c.speed) + " m/s; check the vehicle";
+      return res;
+    }
+    lambda_good = 0.0;
+    double step = 0.25;
+    while (lambda_good < 1.0 && step > 1.0 / 1024.0) {
+      const double lambda = std::min(1.0, lambda_good + step);
+      TrimState xt = x_good;
+      const Condition cl = scaled(c, lambda);
+      NewtonOutcome ns = newton(m, cl, xt, opt);
+      total_iterations += ns.iterations;
+      if (ns.converged && !plausible(xt)) ns.converged = false;
+      if (ns.converged) {
+        TrimResult probe;
+        probe.state = xt;
+        fill_quantities(m, cl, probe);
+        if (probe[Q::front_load] <= 0.0 || probe[Q::rear_load] <= 0.0) {
+          // A wheel lifts between lambda_good and lambda: that is the answer.
+          x = xt;
+          nt = ns;
+          lambda_good = lambda;
+          break;
+        }
+        x_good = xt;
+        lambda_good = lambda;
+        step *= 1.5;
+      } else {
+        step *= 0.5;
+      }
+    }
+    if (lambda_good >= 1.0) {
+      x = x_good;
+      nt.converged = true;
+    }
+  }
+  res.iterations = total_iterations;
+  res.state = x;
+  if (!nt.converged) {
+    // The limit lies just beyond lambda_good: tell which margin ran out there.
+    TrimResult last;
+    last.state = x_good;
+    const Condition cl = scaled(c, lambda_good);
+    fill_quantities(m, cl, last);
+    res.state = x_good;
+    res.quantities = last.quantities;
+    res.residual = nt.residual;
+    const double total = last[Q::front_load] + last[Q::rear_load];
+    const std::string near = " near ax " + num(cl.ax) + " m/s^2, ay " + num(cl.ay) + " m/s^2";
+    eq::Outputs o;
+    std::array<double, kUnknowns> r{};
+    residual_double(m, cl, x_good, r, &o);
+    if (last[Q::front_load] < 0.05 * total) {
+      res.status = TrimStatus::wheelie;
+      res.message = "no equilibrium at " + describe(c) + ": the front wheel lifts (wheelie)" + near;
+    } else if (last[Q::rear_load] < 0.05 * total) {
+      res.status = TrimStatus::stoppie;
+      res.message = "no equilibrium at " + describe(c) + ": the rear wheel lifts (stoppie)" + near;
+    } else if (!o.linkage_ok) {
+      res.status = TrimStatus::impossible_geometry;
+      res.message = "no equilibrium at " + describe(c) + ": the rear linkage cannot close" + near;
+    } else if (std::max(last[Q::front_grip_usage], last[Q::rear_grip_usage]) > 0.8) {
+      const bool front = last[Q::front_grip_usage] >= last[Q::rear_grip_usage];
+      res.status = TrimStatus::friction_limit;
+      res.message = "no equilibrium at " + describe(c) + ": the " + (front ? "front" : "rear") +
+                    " tyre cannot supply the force (friction limit); its grip is used up" + near;
+    } else {
+      res.status = TrimStatus::no_convergence;
+      res.message = "no equilibrium found at " + describe(c) + "; the last equilibrium found was" + near;
+    }
+    return res;
+  }
+  fill_quantities(m, c, res);
+  std::array<double, kUnknowns> r{};
+  residual_double(m, c, res.state, r);
+  res.residual = max_abs(r);
+  std::string why;
+  res.status = classify(m, c, res, why);
+  if (res.status != TrimStatus::ok) {
+    res.message = "no equilibrium at " + describe(c) + ": " + why;
+    if (lambda_good < 1.0) {
+      // Found during continuation: the limit was crossed between the last two steps.
+      res.message += "; the limit is reached below " + num(std::abs(lambda_good)) + " of this acceleration";
+    }
+  }
+  return res;
+}
+
+std::vector<double> axis_values(const SweepAxis& a) {
+  std::vector<double> v;
+  if (a.step == 0.0 || a.from == a.to) return {a.from};
+  const double span = a.to - a.from;
+  const double step = std::copysign(std::abs(a.step), span);
+  const long n = std::lround(std::floor(span / step + 1e-9));
+  for (long i = 0; i <= n; ++i) v.push_back(a.from + step * static_cast<double>(i));
+  return v;
+}
+
+std::vector<TrimResult> solve_sweep(const Model& m, const Condition& base, const SweepAxis& ax, const SweepAxis& ay,
+                                    const TrimOptions& opt) {
+  const std::vector<double> xs = axis_values(ax), ys = axis_values(ay);
+  std::vector<TrimResult> out;
+  out.reserve(xs.size() * ys.size());
+  std::vector<const TrimResult*> above(ys.size(), nullptr);
+  for (size_t i = 0; i < xs.size(); ++i) {
+    const TrimResult* left = nullptr;
+    for (size_t j = 0; j < ys.size(); ++j) {
+      Condition c = base;
+      c.ax = xs[i];
+      c.ay = ys[j];
+      const TrimResult* warm = left && left->ok() ? left : (above[j] && above[j]->ok() ? above[j] : nullptr);
+      out.push_back(solve_trim(m, c, opt, warm ? &warm->state : nullptr));
+      left = &out.back();
+      above[j] = &out.back();
+    }
+  }
+  return out;
+}
+
+ResidualJacobian evaluate_residual(const Model& m, const Condition& c, const TrimState& x) {
+  Vec ones = Vec::Ones();
+  Vec r;
+  Mat j;
+  residual_jacobian(m, c, x, ones, r, j);
+  ResidualJacobian out;
+  for (int i = 0; i < kUnknowns; ++i) {
+    out.residual[i] = r[i];
+    for (int k = 0; k < kUnknowns; ++k) out.jacobian[i * kUnknowns + k] = j(i, k);
+  }
+  return out;
+}
+
+std::array<double, kUnknowns> evaluate_residual_only(const Model& m, const Condition& c, const TrimState& x) {
+  std::array<double, kUnknowns> r{};
+  residual_double(m, c, x, r);
+  return r;
+}
+
+}  // namespace pitlane
