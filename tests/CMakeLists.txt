@@ -1,1 +1,30 @@
+# Tests: GoogleTest executables per module, registered with ctest, plus script checks.
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+file(GLOB SOLVER_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/solver/*.cpp")
+add_executable(solver_tests ${SOLVER_TEST_SOURCES})
+# The physics tests reach into solver/src for the templated model (tyre, suspension).
+target_include_directories(solver_tests PRIVATE "${PROJECT_SOURCE_DIR}/solver/src")
+target_link_libraries(solver_tests PRIVATE pitlane_api pitlane_solver Eigen3::Eigen GTest::gtest_main)
+target_compile_definitions(solver_tests PRIVATE PITLANE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60)
+
+file(GLOB API_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp")
+if(API_TEST_SOURCES)
+  add_executable(api_tests ${API_TEST_SOURCES})
+  target_link_libraries(api_tests PRIVATE pitlane_api GTest::gtest_main)
+  target_compile_definitions(api_tests PRIVATE PITLANE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# The dependency direction of DESIGN section 2, checked on the sources.
+add_test(NAME architecture.dependency_direction
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.sh" "${PROJECT_SOURCE_DIR}")
+# ... and the check itself fails on a fake tree with a forbidden include.
+add_test(NAME architecture.dependency_check_detects_violation
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies_test.sh" "${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.sh")
+
+# The CLI as a user runs it.
+add_test(NAME cli.end_to_end
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh" "$<TARGET_FILE:pitlane>" "${PROJECT_SOURCE_DIR}")

@@ -52,8 +52,9 @@ class Reader {
   void integer(const char* name, int& v, Check) {
     const json* j = field(name, true);
     if (!j) return;
-    if (!j->is_number_integer() && !(j->is_number_float() && std::floor(j->get<double>()) == j->get<double>()))
-      return bad(name, "must be a whole number, not " + type_name(*j));
+    if (!j->is_number()) return bad(name, "must be a whole number, not " + type_name(*j));
+    if (j->is_number_float() && std::floor(j->get<double>()) != j->get<double>())
+      return bad(name, "must be a whole number (got " + j->dump() + ")");
     const double d = j->get<double>();
     if (std::abs(d) > 1e9) return bad(name, "is out of range");
     v = static_cast<int>(d);
@@ -95,7 +96,10 @@ class Reader {
       allowed += (i ? ", " : "") + std::string("\"") + n + "\"";
       ++i;
     }
-    bad(name, "must be one of " + allowed);
+    bad(name, "must be one of " + allowed + (j->is_string() ? " (got " + j->dump() + ")" : ", not " + type_name(*j)));
+    // Which fields the section needs depends on the choice: do not blame them for it.
+    frames_.back().unsure = true;
+    unsure_.push_back(frames_.back().pointer);
   }
   void numbers(const char* name, std::vector<double>& v, Unit) {
     const json* j = field(name, true);
@@ -160,11 +164,15 @@ class Reader {
   // Reports the keys of the root object that the schema did not read.
   void finish() { unknown_keys(frames_.back()); }
 
+  // Pointers of the sections whose layout depends on a choice that could not be read.
+  const std::vector<std::string>& unsure() const { return unsure_; }
+
  private:
   struct Frame {
     const json* node;
     std::string pointer;
     std::set<std::string> seen;
+    bool unsure = false;  // a choice of this section could not be read
   };
 
   std::string here(const char* name) const { return frames_.back().pointer + "/" + escape_token(name); }
@@ -180,7 +188,7 @@ class Reader {
       const size_t i = std::stoul(name);
       if (i < f.node->size()) return &(*f.node)[i];
     }
-    if (required) issues_.push_back({here(name), "is missing"});
+    if (required && !f.unsure) issues_.push_back({here(name), "is missing"});
     return nullptr;
   }
 
@@ -193,7 +201,7 @@ class Reader {
   }
 
   void unknown_keys(const Frame& f) {
-    if (!f.node->is_object()) return;
+    if (!f.node->is_object() || f.unsure) return;
     for (auto it = f.node->begin(); it != f.node->end(); ++it)
       if (!f.seen.count(it.key()))
         issues_.push_back({f.pointer + "/" + escape_token(it.key()), "is not a known field here (a typo?)"});
@@ -201,6 +209,7 @@ class Reader {
 
   std::vector<Frame> frames_;
   std::vector<Issue>& issues_;
+  std::vector<std::string> unsure_;
 };
 
 class Writer {
@@ -245,6 +254,43 @@ class Writer {
   std::vector<json*> stack_;
 };
 
+// "line L, column C" of the 1-based byte position `byte`, for a message a person can act on.
+std::string line_column(std::string_view text, size_t byte) {
+  size_t line = 1, col = 1;
+  for (size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+// Accepts everything and keeps the position and token of the first error.
+struct OverflowFinder : nlohmann::json_sax<json> {
+  size_t byte = 0;
+  std::string token;
+  bool null() override { return true; }
+  bool boolean(bool) override { return true; }
+  bool number_integer(number_integer_t) override { return true; }
+  bool number_unsigned(number_unsigned_t) override { return true; }
+  bool number_float(number_float_t, const string_t&) override { return true; }
+  bool string(string_t&) override { return true; }
+  bool binary(binary_t&) override { return true; }
+  bool start_object(std::size_t) override { return true; }
+  bool key(string_t&) override { return true; }
+  bool end_object() override { return true; }
+  bool start_array(std::size_t) override { return true; }
+  bool end_array() override { return true; }
+  bool parse_error(std::size_t position, const std::string& last_token, const nlohmann::detail::exception&) override {
+    byte = position;
+    token = last_token;
+    return false;
+  }
+};
+
 std::vector<Issue> to_pointers(const std::vector<Issue>& issues, std::string_view prefix) {
   std::vector<Issue> out;
   for (const auto& i : issues) out.push_back({pointer_from_path(i.path, prefix), i.message});
@@ -260,7 +306,9 @@ std::string pointer_from_path(std::string_view dotted, std::string_view prefix) 
   while (start <= dotted.size()) {
     const size_t dot = dotted.find('.', start);
     const std::string_view token = dotted.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start);
-    out += "/" + escape_token(token);
+    // Two appends, not "/" + token: GCC 12 warns falsely (-Wrestrict) on that concatenation.
+    out += '/';
+    out += escape_token(token);
     if (dot == std::string_view::npos) break;
     start = dot + 1;
   }
@@ -271,20 +319,18 @@ Result<json> parse_json(std::string_view text) {
   try {
     return json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
-    // Line and column from the byte offset, for a message a person can act on.
-    size_t line = 1, col = 1;
-    for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
     std::string what = e.what();
     const auto pos = what.find("syntax error");
-    return fail("malformed_json", "the JSON is malformed at line " + std::to_string(line) + ", column " +
-                                      std::to_string(col) + (pos != std::string::npos ? ": " + what.substr(pos) : ""));
+    return fail("malformed_json", "the JSON is malformed at " + line_column(text, e.byte) +
+                                      (pos != std::string::npos ? ": " + what.substr(pos) : ""));
+  } catch (const json::out_of_range&) {
+    // nlohmann refuses a number beyond the range of a double (1e400) with out_of_range, which
+    // carries no position; a second, validating pass finds where it is.
+    OverflowFinder finder;
+    json::sax_parse(text.begin(), text.end(), &finder, json::input_format_t::json, false);
+    const size_t start = finder.byte > finder.token.size() ? finder.byte - finder.token.size() + 1 : 1;
+    return fail("malformed_json", "the JSON is malformed at " + line_column(text, start) + ": the number " +
+                                      finder.token + " is beyond the range of a double (magnitude at most about 1.8e308)");
   }
 }
 
@@ -296,13 +342,20 @@ Result<VehicleDescription> vehicle_from_json(const json& doc, std::string_view p
   Reader reader(doc, std::string(prefix), issues);
   visit_vehicle(reader, v);
   reader.finish();
-  // The value checks, except on fields the reader already reported.
+  // The value checks, except on fields the reader already reported and inside sections whose
+  // layout it had to guess (a bad "mount" leaves the default mount's fields meaningless). Once the
+  // reader has reported anything, defaults stand in for what it could not read and the cross checks
+  // would blame fields the user got right (a missing shock mount "breaks" the linkage), so then
+  // only each value's own checks apply.
   std::set<std::string> reported;
   for (const auto& i : issues) reported.insert(i.path);
-  for (const auto& i : to_pointers(validate_vehicle(v), prefix)) {
+  const bool complete = issues.empty();
+  for (const auto& i : to_pointers(complete ? validate_vehicle(v) : validate_fields(v), prefix)) {
     bool covered = false;
     for (const auto& r : reported)
       if (i.path == r || i.path.rfind(r + "/", 0) == 0 || r.rfind(i.path + "/", 0) == 0) covered = true;
+    for (const auto& u : reader.unsure())
+      if (i.path == u || i.path.rfind(u + "/", 0) == 0) covered = true;
     if (!covered) issues.push_back(i);
   }
   if (!issues.empty()) {
@@ -387,8 +440,12 @@ Result<Condition> condition_from_json(const json& doc, std::string_view prefix) 
   }
   if (issues.empty())
     for (const auto& i : validate_condition(c)) issues.push_back({base + "/" + i.path, i.message});
-  if (!issues.empty())
-    return fail("invalid_condition", "the condition is invalid: " + issues[0].path + " " + issues[0].message, std::move(issues));
+  if (!issues.empty()) {
+    // Built before the call: the order in which arguments are evaluated is unspecified, and
+    // std::move(issues) may empty the vector before the message reads issues[0].
+    const std::string msg = "the condition is invalid: " + issues[0].path + " " + issues[0].message;
+    return fail("invalid_condition", msg, std::move(issues));
+  }
   return c;
 }
 

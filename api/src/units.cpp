@@ -33,7 +33,8 @@ Result<double> parse_with_unit(std::string_view text, InputKind kind) {
   double value = 0.0;
   const char* begin = s.data();
   const char* end = s.data() + s.size();
-  if (!s.empty() && s[0] == '+') ++begin;
+  // from_chars takes '-' but not '+'; skip one '+' so "+1.2g" reads, but not "+-8".
+  if (!s.empty() && s[0] == '+' && (s.size() < 2 || s[1] != '-')) ++begin;
   auto [ptr, ec] = std::from_chars(begin, end, value);
   if (ec != std::errc() || !std::isfinite(value))
     return fail("invalid_number", "'" + s + "' is not a number");

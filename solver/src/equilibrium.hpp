@@ -42,6 +42,7 @@ struct Outputs {
   double shock_travel = 0, wheel_travel = 0;
   double chain_upper = 0, chain_lower = 0, drive_torque = 0, front_brake = 0, rear_brake = 0;
   Vec3<double> chain_t1, chain_t2;  // upper strand tangent points, frame coordinates (x, z in .x, .z)
+  Vec3<double> pivot, pinion_world, chain_t1_world, chain_t2_world;
   double squat_angle = 0, caster = 0, normal_trail = 0, trail = 0;
   bool linkage_ok = true;
 };
@@ -120,9 +121,12 @@ TireState<T> tire_at(const Vec3<T>& axle, const Vec3<T>& axis, double radius, do
 }
 
 // Residual of the equilibrium at state x (scaled), and the reported outputs when T is double.
+// `mode` > 0: the effort is the upper strand's chain tension (drive); < 0: minus the effort is the
+// braking force, split by the condition's shares. Newton holds the mode fixed during a solve, so the
+// residual stays smooth where the needed effort is near zero; the caller checks the sign after.
 template <class T>
 void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknowns>& x,
-                 std::array<T, kUnknowns>& res, Outputs* out) {
+                 std::array<T, kUnknowns>& res, Outputs* out, double mode) {
   constexpr bool kValues = std::is_same_v<T, double>;
   const VehicleDescription& d = m.description;
   const T& h = x[u_pivot_height];
@@ -222,7 +226,7 @@ void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknow
   // Drive and brakes from the effort: > 0 chain tension on the upper strand, < 0 braking force.
   const double share_f = c.front_brake_share, share_e = c.engine_brake_share;
   T chain_up(0.0), chain_lo(0.0), brake_f(0.0), brake_r(0.0);
-  if (ad::value(effort) >= 0.0) {
+  if (mode >= 0.0) {
     chain_up = effort;
   } else {
     const T b = T(-1.0) * effort;
@@ -347,6 +351,16 @@ void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknow
     o.linkage_ok = rear.ok;
     o.chain_t1 = t1u;
     o.chain_t2 = t1u + Vec3<double>{du.x, 0.0, du.z};  // a second point of the strand line
+    o.pivot = origin;
+    o.pinion_world = world(Vec3<double>{px, 0.0, pz});
+    o.chain_t1_world = t1u_w;
+    {
+      Vec3<double> t1, dir;
+      strand(1.0, t1, dir);
+      // Pinion tangent point: along the strand from the sprocket's tangent point.
+      const double len = std::sqrt(std::pow(px - t1.x, 2) + std::pow(pz - t1.z, 2) - m.pinion_radius * m.pinion_radius);
+      o.chain_t2_world = world(t1 + len * dir);
+    }
 
     // Road normal seen from the frame; its lean back from the frame's z in the plane of symmetry.
     const Mat3<double> rt = la::transpose(rot);

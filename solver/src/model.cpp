@@ -325,7 +325,7 @@ void check_spring(const Spring& s, double stroke, const std::string& path, std::
 
 }  // namespace
 
-std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
+std::vector<Issue> validate_fields(const VehicleDescription& vehicle) {
   VehicleDescription v = vehicle;
   std::vector<Issue> issues;
   PathWalker w;
@@ -343,7 +343,13 @@ std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
       if (!std::isfinite(xs[i])) issues.push_back({p + "." + std::to_string(i), "must be a finite number"});
   };
   visit_vehicle(w, v);
-  if (!issues.empty()) return issues;  // the cross checks below assume finite values
+  return issues;
+}
+
+std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
+  std::vector<Issue> issues = validate_fields(vehicle);
+  if (!issues.empty()) return issues;  // the cross checks below assume finite, in-range values
+  const VehicleDescription& v = vehicle;
 
   if (v.schema_version != 1)
     issues.push_back({"schema_version", "this pitlane reads vehicle schema version 1 (got " +
@@ -449,18 +455,29 @@ std::vector<ParameterInfo> list_parameters(VehicleDescription& vehicle) {
   return out;
 }
 
+namespace {
+
+// The issue repeats the message: apply_setup passes the issue on, and "unknown parameter" alone
+// would not tell a person that the path is the problem.
+std::unexpected<Error> unknown_parameter(const std::string& path) {
+  const std::string msg = "'" + path + "' is not a numeric parameter of the vehicle";
+  return fail("unknown_parameter", msg, {{path, msg}});
+}
+
+}  // namespace
+
 Result<double> get_parameter(const VehicleDescription& vehicle, const std::string& path) {
   VehicleDescription copy = vehicle;
   auto reg = registry(copy);
   auto it = reg.find(path);
-  if (it == reg.end()) return fail("unknown_parameter", "'" + path + "' is not a numeric parameter of the vehicle", {{path, "unknown parameter"}});
+  if (it == reg.end()) return unknown_parameter(path);
   return it->second.number ? *it->second.number : static_cast<double>(*it->second.integer);
 }
 
 Result<void> set_parameter(VehicleDescription& vehicle, const std::string& path, double value) {
   auto reg = registry(vehicle);
   auto it = reg.find(path);
-  if (it == reg.end()) return fail("unknown_parameter", "'" + path + "' is not a numeric parameter of the vehicle", {{path, "unknown parameter"}});
+  if (it == reg.end()) return unknown_parameter(path);
   if (!std::isfinite(value)) return fail("invalid_parameter", path + " must be a finite number", {{path, "must be a finite number"}});
   if (it->second.number) {
     *it->second.number = value;
@@ -521,12 +538,26 @@ Result<VehicleDescription> apply_setup(const VehicleDescription& vehicle, const 
       }
     }
     auto r = set_parameter(out, path, value);
-    if (!r) issues.push_back({path, r.error().issues.empty() ? r.error().message : r.error().issues[0].message});
+    if (!r) {
+      issues.push_back({path, r.error().issues.empty() ? r.error().message : r.error().issues[0].message});
+      continue;
+    }
+    // Development may go beyond the pit lane's range; the range then grows to the value, or
+    // validate_vehicle would refuse the vehicle for its own value lying outside it.
+    if (mode == SetupMode::development)
+      for (Adjustable& a : out.adjustables)
+        if (a.path == path) {
+          a.min = std::min(a.min, value);
+          a.max = std::max(a.max, value);
+        }
   }
-  if (!issues.empty())
-    return fail("invalid_setup", issues.size() == 1 ? "the setup has an invalid value"
-                                                    : "the setup has " + std::to_string(issues.size()) + " invalid values",
-                std::move(issues));
+  if (!issues.empty()) {
+    // Built before the call: argument evaluation order is unspecified, and std::move(issues) may
+    // empty the vector before issues.size() is read ("the setup has 0 invalid values").
+    const std::string msg = issues.size() == 1 ? "the setup has an invalid value"
+                                               : "the setup has " + std::to_string(issues.size()) + " invalid values";
+    return fail("invalid_setup", msg, std::move(issues));
+  }
   return out;
 }
 

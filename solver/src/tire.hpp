@@ -14,7 +14,9 @@
 //     Fy0 = Dy sin(pCy1 atan(By a - Ey (By a - atan(By a))) + pCy2 atan(Bg g - pEy5 (Bg g - atan(Bg g)))).
 //   Combined slip (cosine weighting):
 //     Gxa = cos(rCx1 atan(rBx1 cos(atan(rBx2 kappa)) alpha)),  Fx = Gxa Fx0,
-//     Gyk = cos(rCy1 atan(rBy1 cos(atan(rBy2 (alpha - rBy3))) kappa)),  Fy = Gyk Fy0.
+//     Gyk = cos(rCy1 atan(rBy1 cos(atan(rBy2 (|alpha| - rBy3))) kappa)),  Fy = Gyk Fy0.
+//   Pacejka writes (alpha - rBy3); |alpha| keeps the tyre mirror-symmetric, as a motorcycle tyre's
+//   round profile is, so a right-hander is the mirror image of a left-hander.
 // The load dependency of Dx and Dy is linear in Fz, so the forces vanish with the load.
 #pragma once
 
@@ -75,7 +77,7 @@ Forces<T> magic_formula(const MagicFormula& p, const T& load, const T& kappa, co
                          p.pcy2 * atan(bgg - p.pey5 * (bgg - atan(bgg))));
 
   const T gxa = cos(p.rcx1 * atan(p.rbx1 * cos(atan(p.rbx2 * kappa)) * alpha));
-  const T gyk = cos(p.rcy1 * atan(p.rby1 * cos(atan(p.rby2 * (alpha - p.rby3))) * kappa));
+  const T gyk = cos(p.rcy1 * atan(p.rby1 * cos(atan(p.rby2 * (sgn(alpha) * alpha - p.rby3))) * kappa));
   return {gxa * fx0, gyk * fy0, dx, dy};
 }
 

@@ -63,6 +63,10 @@ constexpr std::array<QuantityInfo, kQuantityCount> kTable{{
     {"pivot_height", Unit::m, "height of the swingarm pivot above the road"},
 }};
 
+// Residual rows dominated by the tyre loads, and the unknowns that set the tyres' penetrations.
+constexpr int kStiffRows[4] = {2, 4, 7, 8};
+constexpr int kStiffCols[4] = {u_pivot_height, u_pitch, u_fork_travel, u_swingarm_angle};
+
 constexpr std::array<double, kUnknowns> kStepCap = {0.5, 3.0, 3.0, 0.5, 0.5, 0.5, 3.0, 20.0, 20.0, 1e9, 1e9};
 
 // A converged state far outside what a motorcycle on its tyres does (a slide, bars on the lock) is
@@ -80,20 +84,24 @@ Vec unknown_scales(const Model& m) {
   return d;
 }
 
+// Drive or brake, from the sign of the effort (see eq::equilibrium).
+double mode_of(const TrimState& x) { return x[u_effort] >= 0.0 ? 1.0 : -1.0; }
+
 void residual_double(const Model& m, const Condition& c, const TrimState& x, std::array<double, kUnknowns>& r,
-                     eq::Outputs* out = nullptr) {
-  eq::equilibrium<double>(m, c, x, r, out);
+                     eq::Outputs* out = nullptr, double mode = 0.0) {
+  eq::equilibrium<double>(m, c, x, r, out, mode != 0.0 ? mode : mode_of(x));
 }
 
 // Residual and Jacobian with respect to the scaled unknowns x_i / d_i.
-void residual_jacobian(const Model& m, const Condition& c, const TrimState& x, const Vec& scale, Vec& r, Mat& j) {
+void residual_jacobian(const Model& m, const Condition& c, const TrimState& x, const Vec& scale, Vec& r, Mat& j,
+                       double mode) {
   std::array<Dual, kUnknowns> xd;
   for (int i = 0; i < kUnknowns; ++i) {
     xd[i] = Dual(x[i]);
     xd[i].d[i] = scale[i];
   }
   std::array<Dual, kUnknowns> rd;
-  eq::equilibrium<Dual>(m, c, xd, rd, nullptr);
+  eq::equilibrium<Dual>(m, c, xd, rd, nullptr, mode);
   for (int i = 0; i < kUnknowns; ++i) {
     r[i] = rd[i].v;
     for (int k = 0; k < kUnknowns; ++k) j(i, k) = rd[i].d[k];
@@ -121,10 +129,10 @@ struct NewtonOutcome {
 };
 
 // Newton's method with the exact Jacobian, a step limit and a backtracking line search on |r|^2.
-NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt) {
+NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt, double mode) {
   const Vec scale = unknown_scales(m);
   std::array<double, kUnknowns> r{};
-  residual_double(m, c, x, r);
+  residual_double(m, c, x, r, nullptr, mode);
   NewtonOutcome out;
   double f = sum_sq(r);
   out.residual = max_abs(r);
@@ -134,8 +142,14 @@ NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const Tri
   }
   Vec rv;
   Mat jac;
+  int stalls = 0;
+  if (std::getenv("PITLANE_DEBUG")) {
+    std::fprintf(stderr, "start r:");
+    for (double e : r) std::fprintf(stderr, " %.3g", e);
+    std::fprintf(stderr, "\n");
+  }
   for (int it = 0; it < opt.max_iterations; ++it) {
-    residual_jacobian(m, c, x, scale, rv, jac);
+    residual_jacobian(m, c, x, scale, rv, jac, mode);
     Eigen::PartialPivLU<Mat> lu(jac);
     Vec dz = -lu.solve(rv);
     if (!dz.allFinite()) return out;
@@ -147,9 +161,38 @@ NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const Tri
     TrimState trial{};
     std::array<double, kUnknowns> rt{};
     bool accepted = false;
-    for (int ls = 0; ls < 14; ++ls) {
+    // Backtracking on |r|^2 (Armijo) from the Newton point. Each trial point is first restored on
+    // the stiff block: the rows a tyre's load dominates (vertical force, pitch, fork, swingarm) are
+    // re-solved for pivot height, pitch and the two travels with the same Jacobian block. A stiff
+    // tyre turns the contact height's curvature in the roll step into large loads; without this,
+    // the search would crawl. (An affine-invariant natural-monotonicity test was tried instead:
+    // with near-singular Jacobians it accepted steps that grew the residual.)
+    Eigen::Matrix4d block;
+    for (int i = 0; i < 4; ++i)
+      for (int k = 0; k < 4; ++k) block(i, k) = jac(kStiffRows[i], kStiffCols[k]);
+    const Eigen::PartialPivLU<Eigen::Matrix4d> block_lu(block);
+    auto restore = [&](TrimState& p, std::array<double, kUnknowns>& rp) {
+      residual_double(m, c, p, rp, nullptr, mode);
+      for (int k = 0; k < 3; ++k) {
+        Eigen::Vector4d v;
+        for (int i = 0; i < 4; ++i) v[i] = rp[kStiffRows[i]];
+        if (!v.allFinite() || v.norm() < opt.tolerance) return;
+        const Eigen::Vector4d d = -block_lu.solve(v);
+        if (!d.allFinite()) return;
+        TrimState q = p;
+        for (int i = 0; i < 4; ++i) q[kStiffCols[i]] += d[i] * scale[kStiffCols[i]];
+        std::array<double, kUnknowns> rq{};
+        residual_double(m, c, q, rq, nullptr, mode);
+        Eigen::Vector4d w;
+        for (int i = 0; i < 4; ++i) w[i] = rq[kStiffRows[i]];
+        if (!w.allFinite() || w.norm() >= v.norm()) return;
+        p = q;
+        rp = rq;
+      }
+    };
+    for (int ls = 0; ls < 14 && !accepted; ++ls) {
       for (int i = 0; i < kUnknowns; ++i) trial[i] = x[i] + alpha * dz[i] * scale[i];
-      residual_double(m, c, trial, rt);
+      restore(trial, rt);
       const double ft = sum_sq(rt);
       if (ft <= f * (1.0 - 1e-4 * alpha)) {
         accepted = true;
@@ -167,12 +210,34 @@ NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const Tri
       std::fprintf(stderr, "\n");
     }
     if (!accepted) return out;
+    // Creeping steps mean the local model is poor here: give up early, the caller continues
+    // from an easier condition instead of burning iterations.
+    stalls = alpha < 1e-2 ? stalls + 1 : 0;
+    if (stalls >= 4) return out;
     x = trial;
     r = rt;
     out.residual = max_abs(r);
     if (out.residual < opt.tolerance) {
       out.converged = true;
       return out;
+    }
+  }
+  return out;
+}
+
+// Newton in the mode the starting effort implies; when the converged effort has the other sign
+// (drive needed where braking was guessed, or the reverse), once more in the other mode. Where both
+// disagree the effort is zero to within the tolerance and either answer is the same.
+NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt) {
+  const double mode = mode_of(x);
+  NewtonOutcome out = newton_in_mode(m, c, x, opt, mode);
+  if (out.converged && mode_of(x) != mode) {
+    TrimState again = x;
+    const NewtonOutcome second = newton_in_mode(m, c, again, opt, mode_of(x));
+    if (second.converged && mode_of(again) == mode_of(x)) {
+      x = again;
+      out.iterations += second.iterations;
+      out.residual = second.residual;
     }
   }
   return out;
@@ -222,20 +287,28 @@ TrimState initial_guess(const Model& m, const Condition& c) {
   const double curv = c.speed > 0.0 ? c.ay / (c.speed * c.speed) : 0.0;
   x[u_steer] = curv * p * cl / std::cos(e);
   x[u_yaw] = -curv * b;
-  // Pitch that puts the front axle at its loaded height (the geometry is nearly linear in pitch).
-  const double pen_f = (nf / cl) / d.front_tire.radial_stiffness;
-  const double front_height = (m.front_radius - m.front_crown) * cl + m.front_crown - pen_f;
-  for (int k = 0; k < 3; ++k) {
-    const double e = 1e-4;
-    eq::Outputs o0, o1;
+  // Pivot height and pitch that give both tyres their estimated loads (a 2x2 Newton on the
+  // geometry, which is nearly linear). Matched on the penetrations themselves, as stiff tyres
+  // turn a micrometre of height into newtons.
+  const double kf = d.front_tire.radial_stiffness, kr = d.rear_tire.radial_stiffness;
+  for (int k = 0; k < 4; ++k) {
+    const double e = 1e-6;
+    eq::Outputs o0, oh, op;
     std::array<double, kUnknowns> r{};
-    TrimState xe = x;
-    xe[u_pitch] += e;
-    eq::equilibrium<double>(m, c, x, r, &o0);
-    eq::equilibrium<double>(m, c, xe, r, &o1);
-    const double slope = (o1.front_axle.z - o0.front_axle.z) / e;
-    if (std::abs(slope) < 1e-6) break;
-    x[u_pitch] -= (o0.front_axle.z - front_height) / slope;
+    TrimState xh = x, xp = x;
+    xh[u_pivot_height] += e;
+    xp[u_pitch] += e;
+    residual_double(m, c, x, r, &o0);
+    residual_double(m, c, xh, r, &oh);
+    residual_double(m, c, xp, r, &op);
+    const double f1 = (o0.front_load - nf) / kf, f2 = (o0.rear_load - nr) / kr;
+    if (std::abs(f1) + std::abs(f2) < 1e-12) break;
+    const double a11 = (oh.front_load - o0.front_load) / (kf * e), a12 = (op.front_load - o0.front_load) / (kf * e);
+    const double a21 = (oh.rear_load - o0.rear_load) / (kr * e), a22 = (op.rear_load - o0.rear_load) / (kr * e);
+    const double det = a11 * a22 - a12 * a21;
+    if (std::abs(det) < 1e-9) break;
+    x[u_pivot_height] -= (a22 * f1 - a12 * f2) / det;
+    x[u_pitch] -= (-a21 * f1 + a11 * f2) / det;
   }
   if (long_force >= 0.0) {
     x[u_effort] = long_force * m.rear_radius / m.sprocket_radius;
@@ -307,6 +380,19 @@ void fill_quantities(const Model& m, const Condition& c, TrimResult& res) {
   set(Q::front_grip_usage, std::hypot(o.front_fx / o.front_dx, o.front_fy / o.front_dy));
   set(Q::rear_grip_usage, std::hypot(o.rear_fx / o.rear_dx, o.rear_fy / o.rear_dy));
   set(Q::pivot_height, x[u_pivot_height]);
+
+  auto pt = [](const la::Vec3<double>& v) { return TrimPoints::P{v.x, v.y, v.z}; };
+  res.points.front_contact = pt(o.front_contact);
+  res.points.rear_contact = pt(o.rear_contact);
+  res.points.cog = pt(o.cog);
+  res.points.front_axle = pt(o.front_axle);
+  res.points.rear_axle = pt(o.rear_axle);
+  res.points.pivot = pt(o.pivot);
+  res.points.steering_head = pt(o.head_world);
+  res.points.steer_axis = pt(o.steer_axis_world);
+  res.points.pinion = pt(o.pinion_world);
+  res.points.chain_rear = pt(o.chain_t1_world);
+  res.points.chain_front = pt(o.chain_t2_world);
 
   const VehicleDescription& d = m.description;
   res.flags.clear();
@@ -451,6 +537,8 @@ TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt
       NewtonOutcome ns = newton(m, cl, xt, opt);
       total_iterations += ns.iterations;
       if (ns.converged && !plausible(xt)) ns.converged = false;
+      if (std::getenv("PITLANE_DEBUG"))
+        std::fprintf(stderr, "continuation lambda %.5f converged %d iterations %d\n", lambda, ns.converged, ns.iterations);
       if (ns.converged) {
         TrimResult probe;
         probe.state = xt;
@@ -561,7 +649,7 @@ ResidualJacobian evaluate_residual(const Model& m, const Condition& c, const Tri
   Vec ones = Vec::Ones();
   Vec r;
   Mat j;
-  residual_jacobian(m, c, x, ones, r, j);
+  residual_jacobian(m, c, x, ones, r, j, mode_of(x));
   ResidualJacobian out;
   for (int i = 0; i < kUnknowns; ++i) {
     out.residual[i] = r[i];

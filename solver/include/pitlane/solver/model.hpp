@@ -54,6 +54,10 @@ struct Model {
 
 // Checks every value of the description; every problem is reported, not the first only.
 std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle);
+// Only the checks of each value on its own (finite, positive, ...), not those between fields: for
+// a reader that has had to leave defaults in place of missing values, whose cross checks would
+// blame fields the user got right.
+std::vector<Issue> validate_fields(const VehicleDescription& vehicle);
 
 // Validates and builds. Errors: "invalid_vehicle" with the issues.
 Result<Model> build_model(const VehicleDescription& vehicle);

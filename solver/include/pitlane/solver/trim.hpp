@@ -70,6 +70,16 @@ struct TrimOptions {
   int max_iterations = 60;
 };
 
+// Key points of the trimmed vehicle in the road frame (x along the velocity of the centre of mass,
+// y left, z up from the road; the pivot is above the origin), for checks and drawings.
+struct TrimPoints {
+  using P = std::array<double, 3>;
+  P front_contact, rear_contact, cog, front_axle, rear_axle, pivot, steering_head;
+  P steer_axis;  // unit, upward
+  P pinion;      // pinion centre
+  P chain_rear, chain_front;  // upper strand's tangent points on sprocket and pinion
+};
+
 struct TrimResult {
   Condition condition;
   TrimStatus status = TrimStatus::no_convergence;
@@ -79,6 +89,7 @@ struct TrimResult {
   Quantities quantities{};
   std::vector<std::string> flags;  // "front_bottomed", "rear_topped_out", ...
   TrimState state{};
+  TrimPoints points{};
 
   bool ok() const { return status == TrimStatus::ok; }
   double operator[](Q q) const { return quantities[static_cast<int>(q)]; }

@@ -1,0 +1,73 @@
+// Shared helpers of the solver tests: the reference bike and the idealised variants the closed forms need.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "pitlane/api/codec.hpp"
+#include "pitlane/solver/model.hpp"
+#include "pitlane/solver/trim.hpp"
+
+namespace pitlane::test {
+
+inline VehicleDescription reference_vehicle() {
+  std::ifstream in(std::string(PITLANE_DATA_DIR) + "/vehicles/reference-sport.json");
+  std::stringstream s;
+  s << in.rdbuf();
+  auto doc = api::parse_json(s.str());
+  EXPECT_TRUE(doc.has_value());
+  auto v = api::vehicle_from_json(*doc);
+  EXPECT_TRUE(v.has_value()) << (v ? "" : v.error().message);
+  return *v;
+}
+
+inline Model model_of(const VehicleDescription& v) {
+  auto m = build_model(v);
+  EXPECT_TRUE(m.has_value()) << (m ? "" : m.error().message + (m.error().issues.empty() ? "" : ": " + m.error().issues[0].path + " " + m.error().issues[0].message));
+  return *m;
+}
+
+// No aerodynamics, no rolling resistance, no wheel spin inertia: the assumptions of the textbook forms.
+inline VehicleDescription ideal(VehicleDescription v) {
+  v.aero.cda = 0.0;
+  v.aero.cla = 0.0;
+  v.front_tire.rolling_resistance = 0.0;
+  v.rear_tire.rolling_resistance = 0.0;
+  v.front_wheel.spin_inertia = 0.0;
+  v.rear_wheel.spin_inertia = 0.0;
+  return v;
+}
+
+// Springs and tyres a thousand times stiffer: the geometry barely moves under load.
+inline VehicleDescription rigid(VehicleDescription v) {
+  v.fork.spring.stiffness *= 1000.0;
+  v.fork.spring.air.present = false;
+  v.shock.spring.stiffness *= 1000.0;
+  v.front_tire.radial_stiffness *= 1000.0;
+  v.rear_tire.radial_stiffness *= 1000.0;
+  v.adjustables.clear();  // the pit-lane ranges do not hold such springs
+  return v;
+}
+
+inline Condition condition(double speed, double ax, double ay, double front_share = 0.7, double engine_share = 0.0) {
+  Condition c;
+  c.speed = speed;
+  c.ax = ax;
+  c.ay = ay;
+  c.front_brake_share = front_share;
+  c.engine_brake_share = engine_share;
+  return c;
+}
+
+inline TrimResult solved(const Model& m, const Condition& c) {
+  TrimResult t = solve_trim(m, c);
+  EXPECT_TRUE(t.ok()) << "speed " << c.speed << " ax " << c.ax << " ay " << c.ay << ": " << t.message;
+  return t;
+}
+
+inline double total_weight(const Model& m) { return m.total_mass * m.gravity; }
+
+}  // namespace pitlane::test
