@@ -25,6 +25,9 @@ add_test(NAME architecture.dependency_direction
 add_test(NAME architecture.dependency_check_detects_violation
          COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies_test.sh" "${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.sh")
 
-# The CLI as a user runs it.
-add_test(NAME cli.end_to_end
-         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh" "$<TARGET_FILE:pitlane>" "${PROJECT_SOURCE_DIR}")
+# The CLI as a user runs it: real processes.
+add_executable(cli_tests cli/cli_test.cpp)
+target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(cli_tests PRIVATE PITLANE_CLI="$<TARGET_FILE:pitlane>" PITLANE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+add_dependencies(cli_tests pitlane)
+gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)

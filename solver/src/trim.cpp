@@ -418,13 +418,11 @@ Condition scaled(const Condition& c, double lambda) {
 // Classifies a converged state; returns ok or the failure it shows.
 TrimStatus classify(const Model& m, const Condition& c, const TrimResult& res, std::string& why) {
   if (res[Q::front_load] <= 0.0) {
-    why = "the front wheel lifts (wheelie): the equilibrium would need a front load of " +
-          std::to_string(static_cast<int>(std::lround(res[Q::front_load]))) + " N";
+    why = "the front wheel lifts (wheelie)";
     return TrimStatus::wheelie;
   }
   if (res[Q::rear_load] <= 0.0) {
-    why = "the rear wheel lifts (stoppie): the equilibrium would need a rear load of " +
-          std::to_string(static_cast<int>(std::lround(res[Q::rear_load]))) + " N";
+    why = "the rear wheel lifts (stoppie)";
     return TrimStatus::stoppie;
   }
   const VehicleDescription& d = m.description;
@@ -481,7 +479,7 @@ std::vector<Issue> validate_condition(const Condition& c) {
     return std::isfinite(v);
   };
   if (finite("speed", c.speed) && c.speed < 0.0) issues.push_back({"speed", "must not be negative"});
-  if (finite("speed", c.speed) && c.speed > 150.0) issues.push_back({"speed", "must be at most 150 m/s (540 km/h)"});
+  if (std::isfinite(c.speed) && c.speed > 150.0) issues.push_back({"speed", "must be at most 150 m/s (540 km/h)"});
   if (finite("ax", c.ax) && std::abs(c.ax) > 50.0) issues.push_back({"ax", "must be within +-50 m/s^2 (about 5 g)"});
   if (finite("ay", c.ay) && std::abs(c.ay) > 50.0) issues.push_back({"ay", "must be within +-50 m/s^2 (about 5 g)"});
   if (std::isfinite(c.speed) && std::isfinite(c.ay) && c.ay != 0.0 && c.speed <= 0.0)
@@ -493,6 +491,88 @@ std::vector<Issue> validate_condition(const Condition& c) {
   return issues;
 }
 
+namespace {
+
+bool wheel_lifted(const Model& m, const Condition& c, const TrimState& x) {
+  TrimResult probe;
+  probe.state = x;
+  fill_quantities(m, c, probe);
+  return probe[Q::front_load] <= 0.0 || probe[Q::rear_load] <= 0.0;
+}
+
+// Continuation in the accelerations, lambda scaling (ax, ay), from a converged state at `from`
+// towards `to`, with adaptive steps. Stops at `to`, where a wheel lifts, when the step becomes
+// tiny (a limit of the equations) or when the iteration budget is spent.
+struct March {
+  double reached = 0.0;  // last lambda converged with both wheels down
+  TrimState state{};
+  bool lifted = false;   // a converged state with a wheel in the air, at lambda lifted_at
+  double lifted_at = 1.0;
+  TrimState lifted_state{};
+};
+
+March march(const Model& m, const Condition& c, double from, const TrimState& x0, double to, const TrimOptions& opt,
+            int& iterations, int budget) {
+  March out;
+  out.reached = from;
+  out.state = x0;
+  double step = 0.25 * (to - from);
+  const double min_step = (to - from) / 1024.0;
+  while (out.reached < to && step > min_step && iterations < budget) {
+    const double lambda = std::min(to, out.reached + step);
+    TrimState xt = out.state;
+    const Condition cl = scaled(c, lambda);
+    NewtonOutcome ns = newton(m, cl, xt, opt);
+    iterations += ns.iterations;
+    if (ns.converged && !plausible(xt)) ns.converged = false;
+    if (!ns.converged) {
+      step *= 0.5;
+      continue;
+    }
+    if (wheel_lifted(m, cl, xt)) {
+      out.lifted = true;
+      out.lifted_at = lambda;
+      out.lifted_state = xt;
+      return out;
+    }
+    out.reached = lambda;
+    out.state = xt;
+    step *= 1.5;
+  }
+  return out;
+}
+
+// The lambda at which a wheel's load reaches zero, between `lo` (both wheels down, state x_lo)
+// and `hi` (lifted), by bisection with warm starts.
+double lift_onset(const Model& m, const Condition& c, double lo, TrimState x_lo, double hi, const TrimOptions& opt,
+                  int& iterations, int budget) {
+  for (int k = 0; k < 16 && hi - lo > 1e-4 && iterations < budget; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    March mm = march(m, c, lo, x_lo, mid, opt, iterations, budget);
+    if (mm.lifted) {
+      lo = mm.reached;
+      x_lo = mm.state;
+      hi = mm.lifted_at;
+    } else if (mm.reached >= mid) {
+      lo = mid;
+      x_lo = mm.state;
+    } else {
+      break;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
+std::string at_accel(const Condition& c, double lambda, double gravity) {
+  return "ax " + num(c.ax * lambda) + " m/s^2 (" + num(c.ax * lambda / gravity) + " g), ay " + num(c.ay * lambda) +
+         " m/s^2 (" + num(c.ay * lambda / gravity) + " g)";
+}
+
+// Budget of Newton iterations for one trim, hard cases included: a bound on its time.
+constexpr int kIterationBudget = 2500;
+
+}  // namespace
+
 TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt, const TrimState* warm) {
   TrimResult res;
   res.condition = c;
@@ -502,115 +582,105 @@ TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt
     for (size_t i = 1; i < issues.size(); ++i) res.message += "; " + issues[i].path + " " + issues[i].message;
     return res;
   }
+  int iterations = 0;
   TrimState x = warm ? *warm : initial_guess(m, c);
   NewtonOutcome nt = newton(m, c, x, opt);
-  int total_iterations = nt.iterations;
+  iterations += nt.iterations;
   if (nt.converged && !plausible(x)) nt.converged = false;
   if (!nt.converged && warm) {  // a poor neighbour: start again from the estimate
     x = initial_guess(m, c);
     nt = newton(m, c, x, opt);
-    total_iterations += nt.iterations;
+    iterations += nt.iterations;
     if (nt.converged && !plausible(x)) nt.converged = false;
   }
-  double lambda_good = 1.0;
-  TrimState x_good = x;
-  if (!nt.converged) {
-    // Continuation in the accelerations from straight running at this speed.
-    Condition c0 = scaled(c, 0.0);
-    x_good = initial_guess(m, c0);
-    NewtonOutcome n0 = newton(m, c0, x_good, opt);
-    total_iterations += n0.iterations;
-    if (!n0.converged) {
+
+  // Straight running at this speed: the start of any continuation.
+  auto straight = [&](TrimState& x0) {
+    const Condition c0 = scaled(c, 0.0);
+    x0 = initial_guess(m, c0);
+    const NewtonOutcome n0 = newton(m, c0, x0, opt);
+    iterations += n0.iterations;
+    return n0.converged;
+  };
+
+  bool lifted = false;
+  double lift_lo = 0.0, lift_hi = 1.0;
+  TrimState lift_state{};
+  if (nt.converged && wheel_lifted(m, c, x)) {
+    lifted = true;
+    if (!straight(lift_state)) lift_lo = -1.0;
+  } else if (!nt.converged) {
+    TrimState x0;
+    if (!straight(x0)) {
       res.status = TrimStatus::no_convergence;
-      res.iterations = total_iterations;
-      res.residual = n0.residual;
-      res.state = x_good;
+      res.iterations = iterations;
+      res.residual = nt.residual;
       res.message = "no equilibrium found even in straight running at " + num(c.speed) + " m/s; check the vehicle";
       return res;
     }
-    lambda_good = 0.0;
-    double step = 0.25;
-    while (lambda_good < 1.0 && step > 1.0 / 1024.0) {
-      const double lambda = std::min(1.0, lambda_good + step);
-      TrimState xt = x_good;
-      const Condition cl = scaled(c, lambda);
-      NewtonOutcome ns = newton(m, cl, xt, opt);
-      total_iterations += ns.iterations;
-      if (ns.converged && !plausible(xt)) ns.converged = false;
-      if (std::getenv("PITLANE_DEBUG"))
-        std::fprintf(stderr, "continuation lambda %.5f converged %d iterations %d\n", lambda, ns.converged, ns.iterations);
-      if (ns.converged) {
-        TrimResult probe;
-        probe.state = xt;
-        fill_quantities(m, cl, probe);
-        if (probe[Q::front_load] <= 0.0 || probe[Q::rear_load] <= 0.0) {
-          // A wheel lifts between lambda_good and lambda: that is the answer.
-          x = xt;
-          nt = ns;
-          lambda_good = lambda;
-          break;
-        }
-        x_good = xt;
-        lambda_good = lambda;
-        step *= 1.5;
-      } else {
-        step *= 0.5;
-      }
-    }
-    if (lambda_good >= 1.0) {
-      x = x_good;
+    const March mr = march(m, c, 0.0, x0, 1.0, opt, iterations, kIterationBudget);
+    if (mr.lifted) {
+      lifted = true;
+      lift_lo = mr.reached;
+      lift_hi = mr.lifted_at;
+      lift_state = mr.state;
+      x = mr.lifted_state;
+    } else if (mr.reached >= 1.0) {
+      x = mr.state;
       nt.converged = true;
-    }
-  }
-  res.iterations = total_iterations;
-  res.state = x;
-  if (!nt.converged) {
-    // The limit lies just beyond lambda_good: tell which margin ran out there.
-    TrimResult last;
-    last.state = x_good;
-    const Condition cl = scaled(c, lambda_good);
-    fill_quantities(m, cl, last);
-    res.state = x_good;
-    res.quantities = last.quantities;
-    res.residual = nt.residual;
-    const double total = last[Q::front_load] + last[Q::rear_load];
-    const std::string near = " near ax " + num(cl.ax) + " m/s^2, ay " + num(cl.ay) + " m/s^2";
-    eq::Outputs o;
-    std::array<double, kUnknowns> r{};
-    residual_double(m, cl, x_good, r, &o);
-    if (last[Q::front_load] < 0.05 * total) {
-      res.status = TrimStatus::wheelie;
-      res.message = "no equilibrium at " + describe(c) + ": the front wheel lifts (wheelie)" + near;
-    } else if (last[Q::rear_load] < 0.05 * total) {
-      res.status = TrimStatus::stoppie;
-      res.message = "no equilibrium at " + describe(c) + ": the rear wheel lifts (stoppie)" + near;
-    } else if (!o.linkage_ok) {
-      res.status = TrimStatus::impossible_geometry;
-      res.message = "no equilibrium at " + describe(c) + ": the rear linkage cannot close" + near;
-    } else if (std::max(last[Q::front_grip_usage], last[Q::rear_grip_usage]) > 0.8) {
-      const bool front = last[Q::front_grip_usage] >= last[Q::rear_grip_usage];
-      res.status = TrimStatus::friction_limit;
-      res.message = "no equilibrium at " + describe(c) + ": the " + (front ? "front" : "rear") +
-                    " tyre cannot supply the force (friction limit); its grip is used up" + near;
     } else {
-      res.status = TrimStatus::no_convergence;
-      res.message = "no equilibrium found at " + describe(c) + "; the last equilibrium found was" + near;
+      // The equations have no solution just beyond mr.reached: say which margin ran out there.
+      TrimResult last;
+      last.state = mr.state;
+      const Condition cl = scaled(c, mr.reached);
+      fill_quantities(m, cl, last);
+      eq::Outputs o;
+      std::array<double, kUnknowns> r{};
+      residual_double(m, cl, mr.state, r, &o);
+      res.iterations = iterations;
+      res.residual = nt.residual;
+      const std::string near = " near " + at_accel(c, mr.reached, m.gravity);
+      const double total = last[Q::front_load] + last[Q::rear_load];
+      if (!o.linkage_ok) {
+        res.status = TrimStatus::impossible_geometry;
+        res.message = "no equilibrium at " + describe(c) + ": the rear linkage cannot close" + near;
+      } else if (last[Q::front_load] < 0.05 * total) {
+        res.status = TrimStatus::wheelie;
+        res.message = "no equilibrium at " + describe(c) + ": the front wheel lifts (wheelie)" + near;
+      } else if (last[Q::rear_load] < 0.05 * total) {
+        res.status = TrimStatus::stoppie;
+        res.message = "no equilibrium at " + describe(c) + ": the rear wheel lifts (stoppie)" + near;
+      } else if (std::max(last[Q::front_grip_usage], last[Q::rear_grip_usage]) > 0.8) {
+        const bool front = last[Q::front_grip_usage] >= last[Q::rear_grip_usage];
+        res.status = TrimStatus::friction_limit;
+        res.message = "no equilibrium at " + describe(c) + ": the " + (front ? "front" : "rear") +
+                      " tyre cannot supply the force (friction limit); its grip is used up" + near;
+      } else if (iterations >= kIterationBudget) {
+        res.status = TrimStatus::no_convergence;
+        res.message = "no equilibrium found at " + describe(c) + " within the iteration budget; the last one found was" + near;
+      } else {
+        res.status = TrimStatus::no_convergence;
+        res.message = "no equilibrium found at " + describe(c) + "; the last one found was" + near;
+      }
+      return res;
     }
-    return res;
   }
+
+  res.iterations = iterations;
+  res.state = x;
   fill_quantities(m, c, res);
   std::array<double, kUnknowns> r{};
   residual_double(m, c, res.state, r);
   res.residual = max_abs(r);
   std::string why;
   res.status = classify(m, c, res, why);
-  if (res.status != TrimStatus::ok) {
-    res.message = "no equilibrium at " + describe(c) + ": " + why;
-    if (lambda_good < 1.0) {
-      // Found during continuation: the limit was crossed between the last two steps.
-      res.message += "; the limit is reached below " + num(std::abs(lambda_good)) + " of this acceleration";
-    }
+  if (lifted && lift_lo >= 0.0) {
+    const double onset = lift_onset(m, c, lift_lo, lift_state, lift_hi, opt, iterations, kIterationBudget);
+    res.iterations = iterations;
+    why += "; the " + std::string(res.status == TrimStatus::wheelie ? "front" : "rear") + " load reaches zero near " +
+           at_accel(c, onset, m.gravity);
   }
+  if (res.status != TrimStatus::ok) res.message = "no equilibrium at " + describe(c) + ": " + why;
   return res;
 }
 

@@ -1,0 +1,148 @@
+// The pitlane CLI as a user runs it: real processes, exit codes, tables, JSON and CSV.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+struct Process {
+  int code = -1;
+  std::string out;
+};
+
+Process run(const std::string& args) {
+  const std::string cmd = std::string(PITLANE_CLI) + " " + args + " 2>&1";
+  Process r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string temp_file(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(cli, trim_prints_a_table_in_engineering_units) {
+  const Process r = run("trim --speed 0 --ax 0 --ay 0");
+  EXPECT_EQ(r.code, 0) << r.out;
+  for (const char* label : {"wheelbase [mm]", "caster [deg]", "normal_trail [mm]", "front_load [N]", "status      ok"})
+    EXPECT_NE(r.out.find(label), std::string::npos) << label << "\n" << r.out;
+}
+
+TEST(cli, trim_json_has_every_quantity_in_si) {
+  const Process r = run("trim --speed 60 --ax -8 --ay 0 --front-brake-share 1 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["condition"]["speed"], 60.0);
+  EXPECT_LT(j["residual"].get<double>(), 1e-9);
+  EXPECT_GT(j["iterations"].get<int>(), 0);
+  EXPECT_GT(j["quantities"]["wheelbase"].get<double>(), 1.0);  // metres, not millimetres
+  EXPECT_LT(j["quantities"]["wheelbase"].get<double>(), 2.0);
+  EXPECT_GE(j["quantities"].size(), 30u);
+}
+
+TEST(cli, units_on_the_command_line) {
+  const auto a = nlohmann::json::parse(run("trim --speed 216km/h --ax -0.5g --ay 0 --json").out);
+  const auto b = nlohmann::json::parse(run("trim --speed 60 --ax -4.903325 --ay 0 --json").out);
+  EXPECT_NEAR(a["quantities"]["front_travel"].get<double>(), b["quantities"]["front_travel"].get<double>(), 1e-12);
+  const Process bad = run("trim --speed 60furlongs --ax 0 --ay 0");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.out.find("speed unit"), std::string::npos) << bad.out;
+}
+
+TEST(cli, a_wheelie_is_an_answer_with_a_non_zero_exit) {
+  const Process r = run("trim --speed 30 --ax 15 --ay 0 --json");
+  EXPECT_EQ(r.code, 2);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "wheelie");
+  EXPECT_TRUE(j["quantities"].empty());
+  EXPECT_NE(j["message"].get<std::string>().find("front wheel lifts"), std::string::npos);
+  const Process table = run("trim --speed 30 --ax 15 --ay 0");
+  EXPECT_EQ(table.code, 2);
+  EXPECT_NE(table.out.find("wheelie"), std::string::npos);
+}
+
+TEST(cli, invalid_condition_and_usage_errors) {
+  const Process r = run("trim --speed 0 --ax 0 --ay 3 --json");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "invalid_condition");
+  EXPECT_EQ(run("trim --ax 0 --ay 0").code, 1);  // --speed missing
+  EXPECT_EQ(run("fly").code, 1);
+}
+
+TEST(cli, a_bad_vehicle_file_is_refused_with_pointers) {
+  std::string v = read(std::string(PITLANE_DATA_DIR) + "/vehicles/reference-sport.json");
+  const auto at = v.find("\"stroke\": 0.120");
+  ASSERT_NE(at, std::string::npos);
+  v.replace(at, 15, "\"stroke\": -0.1, \"strok\": 1");
+  const Process r = run("trim --vehicle " + temp_file("bad.json", v) + " --speed 0 --ax 0 --ay 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("/fork/stroke"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/fork/strok"), std::string::npos) << r.out;
+  const Process missing = run("trim --vehicle /nonexistent.json --speed 0 --ax 0 --ay 0");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.out.find("cannot read"), std::string::npos);
+  const Process malformed = run("trim --vehicle " + temp_file("broken.json", "{\"name\": ") + " --speed 0 --ax 0 --ay 0");
+  EXPECT_EQ(malformed.code, 2);
+  EXPECT_NE(malformed.out.find("malformed"), std::string::npos) << malformed.out;
+}
+
+TEST(cli, a_setup_file_changes_the_trim_and_bad_setups_are_refused) {
+  const auto base = nlohmann::json::parse(run("trim --speed 0 --ax 0 --ay 0 --json").out);
+  const std::string setup = temp_file("setup.json", R"({"name": "stiffer", "values": {"fork.spring.preload": 800}})");
+  const auto stiff = nlohmann::json::parse(run("trim --setup " + setup + " --speed 0 --ax 0 --ay 0 --json").out);
+  EXPECT_LT(stiff["quantities"]["front_travel"].get<double>(), base["quantities"]["front_travel"].get<double>() - 0.01);
+  const std::string bad = temp_file("bad-setup.json", R"({"values": {"fork.spring.stiffness": 20500, "frame.mass": 100}})");
+  const Process r = run("trim --setup " + bad + " --speed 0 --ax 0 --ay 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("/values/fork.spring.stiffness"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/values/frame.mass"), std::string::npos) << r.out;
+}
+
+TEST(cli, sweep_csv_has_a_row_per_condition_and_failed_rows_keep_their_status) {
+  const Process r = run("sweep --speed 30 --ax -2:16:6 --ay 0:3:3 --csv");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::istringstream lines(r.out);
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_EQ(header.rfind("speed,ax,ay,status,iterations,wheelbase,", 0), 0u) << header;
+  int rows = 0, wheelies = 0;
+  while (std::getline(lines, line)) {
+    ++rows;
+    if (line.find(",wheelie,") != std::string::npos) ++wheelies;
+  }
+  EXPECT_EQ(rows, 4 * 2);
+  EXPECT_EQ(wheelies, 2);  // ax = 16 at both ay
+}
+
+TEST(cli, sweep_json_and_table) {
+  const auto j = nlohmann::json::parse(run("sweep --speed 40 --ax -4:0:2 --ay 0 --json").out);
+  ASSERT_EQ(j["trims"].size(), 3u);
+  EXPECT_EQ(j["trims"][0]["status"], "ok");
+  const Process t = run("sweep --speed 40 --ax -4:0:2 --ay 0");
+  EXPECT_EQ(t.code, 0);
+  EXPECT_NE(t.out.find("front_travel[mm]"), std::string::npos) << t.out;
+  EXPECT_EQ(run("sweep --speed 40 --ax 0:4:0 --ay 0").code, 1);  // a zero step
+}
+
+}  // namespace
