@@ -255,6 +255,14 @@ inline auto operator*(const Mat3<T>& a, const Mat3<U>& b) -> Mat3<decltype(a.m[0
     for (int j = 0; j < 3; ++j) r.m[i][j] = a.m[i][0] * b.m[0][j] + a.m[i][1] * b.m[1][j] + a.m[i][2] * b.m[2][j];
   return r;
 }
+// a^T v without forming the transpose.
+template <class T, class U>
+inline auto mul_transposed(const Mat3<T>& a, const Vec3<U>& v) -> Vec3<decltype(a.m[0][0] * v.x)> {
+  return {a.m[0][0] * v.x + a.m[1][0] * v.y + a.m[2][0] * v.z,
+          a.m[0][1] * v.x + a.m[1][1] * v.y + a.m[2][1] * v.z,
+          a.m[0][2] * v.x + a.m[1][2] * v.y + a.m[2][2] * v.z};
+}
+
 template <class T>
 inline Mat3<T> transpose(const Mat3<T>& a) {
   Mat3<T> r;

@@ -120,6 +120,26 @@ TireState<T> tire_at(const Vec3<T>& axle, const Vec3<T>& axis, double radius, do
   return s;
 }
 
+// Rz(yaw) Rx(-roll) Ry(pitch), multiplied out.
+template <class T>
+Mat3<T> attitude(const T& yaw, const T& roll, const T& pitch) {
+  const T cy = la::cos(yaw), sy = la::sin(yaw), cr = la::cos(roll), sr = la::sin(roll);
+  const T cp = la::cos(pitch), sp = la::sin(pitch);
+  // A = Rx(-roll) Ry(pitch)
+  const T a10 = T(-1.0) * sr * sp, a12 = sr * cp, a20 = T(-1.0) * cr * sp, a22 = cr * cp;
+  Mat3<T> r;
+  r.m[0][0] = cy * cp - sy * a10;
+  r.m[0][1] = T(-1.0) * sy * cr;
+  r.m[0][2] = cy * sp - sy * a12;
+  r.m[1][0] = sy * cp + cy * a10;
+  r.m[1][1] = cy * cr;
+  r.m[1][2] = sy * sp + cy * a12;
+  r.m[2][0] = a20;
+  r.m[2][1] = T(-1.0) * sr;
+  r.m[2][2] = a22;
+  return r;
+}
+
 // Residual of the equilibrium at state x (scaled), and the reported outputs when T is double.
 // `mode` > 0: the effort is the upper strand's chain tension (drive); < 0: minus the effort is the
 // braking force, split by the condition's shares. Newton holds the mode fixed during a solve, so the
@@ -141,7 +161,7 @@ void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknow
 
   // Attitude: yaw about road z, roll about x (> 0 leans left, hence the minus), pitch about y
   // (> 0 nose down).
-  const Mat3<T> rot = la::rot_z(yaw) * (la::rot_x(T(-1.0) * roll) * la::rot_y(pitch));
+  const Mat3<T> rot = attitude(yaw, roll, pitch);
   const Vec3<T> origin{T(0.0), T(0.0), h};
   auto world = [&](const Vec3<T>& p_frame) { return origin + rot * p_frame; };
 
@@ -167,13 +187,10 @@ void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknow
   const Vec3<T> p_fw = world(front_axle_f);
   const Vec3<T> p_sa = world(sa_cg_f);
   const Vec3<T> p_rw = world(rear_axle_f);
-  const Mat3<T> rot_fa = rot * rs;
   Mat3<double> fork_axes;  // columns: fork normal, lateral, along the legs
   fork_axes.m[0][0] = ns.x; fork_axes.m[1][0] = ns.y; fork_axes.m[2][0] = ns.z;
   fork_axes.m[0][1] = 0.0;  fork_axes.m[1][1] = 1.0;  fork_axes.m[2][1] = 0.0;
   fork_axes.m[0][2] = es.x; fork_axes.m[1][2] = es.y; fork_axes.m[2][2] = es.z;
-  const Mat3<T> rot_fu = rot_fa * fork_axes;
-  const Mat3<T> rot_sa = rot * rsa;
 
   const Wheel& fwd = d.front_wheel;
   const Wheel& rwd = d.rear_wheel;
@@ -200,14 +217,29 @@ void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknow
   };
   const Vec3<T> ez{T(0.0), T(0.0), T(1.0)};
   // d'Alembert moment of a body rotating with the vehicle: -(I wdot + w x I w), w = omega e_z.
-  auto body_moment = [&](const Mat3<T>& rb, const BodyData& b) {
-    const Mat3<T> iw = la::rotate_tensor(rb, m3(b.inertia));
-    const Vec3<T> iz = iw.col(2);
+  // Only I e_z is needed: with the body's rotation R_b = R B (B relative to the frame),
+  // I_world e_z = R B I B^T R^T e_z, and R^T e_z is the last row of R.
+  const bool turning = omega != 0.0 || omega_dot != 0.0;
+  const Vec3<T> ez_frame{rot.m[2][0], rot.m[2][1], rot.m[2][2]};
+  auto moment_from = [&](const Vec3<T>& iz) {
     return Vec3<T>{} - (omega_dot * iz + (omega * omega) * cross(ez, iz));
+  };
+  auto body_moment_frame = [&](const BodyData& b) {  // chassis: B = identity
+    if (!turning) return Vec3<T>{};
+    return moment_from(rot * (m3(b.inertia) * ez_frame));
+  };
+  auto body_moment_rel = [&](const Mat3<T>& rel, const BodyData& b) {  // B = rel
+    if (!turning) return Vec3<T>{};
+    return moment_from(rot * (rel * (m3(b.inertia) * la::mul_transposed(rel, ez_frame))));
+  };
+  auto body_moment_fork = [&](const BodyData& b) {  // B = rs F, F the constant fork axes
+    if (!turning) return Vec3<T>{};
+    const Vec3<T> local = la::mul_transposed(fork_axes, la::mul_transposed(rs, ez_frame));
+    return moment_from(rot * (rs * (fork_axes * (m3(b.inertia) * local))));
   };
 
   // Tyres.
-  const Vec3<T> af = rot_fa * Vec3<double>{0.0, 1.0, 0.0};
+  const Vec3<T> af = rot * rs.col(1);
   const Vec3<T> ar = rot * Vec3<double>{0.0, 1.0, 0.0};
   const TireState<T> tf = tire_at(p_fw, af, m.front_radius, m.front_crown, d.front_tire, x[u_front_slip], g, curv, V, c.ax);
   const TireState<T> tr = tire_at(p_rw, ar, m.rear_radius, m.rear_crown, d.rear_tire, x[u_rear_slip], g, curv, V, c.ax);
@@ -276,8 +308,8 @@ void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknow
   // Loads on each body.
   const Vec3<T> f_ch = body_force(m_ch, p_ch), f_fa = body_force(m_fa, p_fa), f_fu = body_force(m_fu, p_fu);
   const Vec3<T> f_fw = body_force(m_fw, p_fw), f_sa = body_force(m_sa, p_sa), f_rw = body_force(m_rw, p_rw);
-  const Vec3<T> mo_ch = body_moment(rot, m.chassis), mo_fa = body_moment(rot_fa, m.front_assembly);
-  const Vec3<T> mo_fu = body_moment(rot_fu, m.front_unsprung), mo_sa = body_moment(rot_sa, m.swingarm);
+  const Vec3<T> mo_ch = body_moment_frame(m.chassis), mo_fa = body_moment_rel(rs, m.front_assembly);
+  const Vec3<T> mo_fu = body_moment_fork(m.front_unsprung), mo_sa = body_moment_rel(rsa, m.swingarm);
   const Vec3<T> mo_fw = wheel_moment(tf, fwd), mo_rw = wheel_moment(tr, rwd);
 
   // Whole vehicle about the pivot.
@@ -371,7 +403,7 @@ void equilibrium(const Model& m, const Condition& c, const std::array<T, kUnknow
     // Normal trail: distance from the front contact to the steering axis, > 0 behind it.
     const Vec3<double> hc = tf.contact - head_w;
     const Vec3<double> perp = hc - dot(hc, es_w) * es_w;
-    const Vec3<double> fwd_w = rot_fa * ns;
+    const Vec3<double> fwd_w = rot * (rs * ns);
     o.normal_trail = norm(perp) * (dot(perp, fwd_w) <= 0.0 ? 1.0 : -1.0);
     // Trail on the road: from the contact to where the axis meets the road.
     const double lam = -head_w.z / es_w.z;

@@ -124,12 +124,37 @@ double sum_sq(const std::array<double, kUnknowns>& r) {
 
 struct NewtonOutcome {
   bool converged = false;
-  int iterations = 0;
+  int iterations = 0;  // steps, Newton and chord
+  int jacobians = 0;   // exact Jacobians evaluated
   double residual = 0.0;
 };
 
 // Newton's method with the exact Jacobian, a step limit and a backtracking line search on |r|^2.
-NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt, double mode) {
+// A factorised Jacobian, kept between iterations and, through TrimWorkspace, between solves.
+struct Linearisation {
+  bool valid = false;
+  double mode = 1.0;
+  Mat jac;
+  Eigen::PartialPivLU<Mat> lu;
+  Eigen::PartialPivLU<Eigen::Matrix4d> block_lu;
+
+  void set(const Mat& j, double m) {
+    jac = j;
+    mode = m;
+    lu.compute(jac);
+    Eigen::Matrix4d block;
+    for (int i = 0; i < 4; ++i)
+      for (int k = 0; k < 4; ++k) block(i, k) = jac(kStiffRows[i], kStiffCols[k]);
+    block_lu.compute(block);
+    valid = true;
+  }
+};
+
+// Newton's method with the exact Jacobian, a step limit and a line search. A Jacobian is reused
+// for the next step (a chord step, costing a residual instead of a Jacobian) while the residual
+// contracts fast; as soon as a chord step contracts less than halfway, the Jacobian is refreshed.
+NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt, double mode,
+                             Linearisation& lin) {
   const Vec scale = unknown_scales(m);
   std::array<double, kUnknowns> r{};
   residual_double(m, c, x, r, nullptr, mode);
@@ -140,19 +165,27 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
     out.converged = true;
     return out;
   }
-  Vec rv;
-  Mat jac;
-  int stalls = 0;
-  if (std::getenv("PITLANE_DEBUG")) {
-    std::fprintf(stderr, "start r:");
-    for (double e : r) std::fprintf(stderr, " %.3g", e);
-    std::fprintf(stderr, "\n");
-  }
-  for (int it = 0; it < opt.max_iterations; ++it) {
+  bool fresh = false;
+  auto refresh = [&] {
+    Vec rv;
+    Mat jac;
     residual_jacobian(m, c, x, scale, rv, jac, mode);
-    Eigen::PartialPivLU<Mat> lu(jac);
-    Vec dz = -lu.solve(rv);
-    if (!dz.allFinite()) return out;
+    lin.set(jac, mode);
+    fresh = true;
+    ++out.jacobians;
+  };
+  if (!lin.valid || lin.mode != mode) refresh();
+  int stalls = 0;
+  const bool debug = std::getenv("PITLANE_DEBUG") != nullptr;
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    Vec rv;
+    for (int i = 0; i < kUnknowns; ++i) rv[i] = r[i];
+    Vec dz = -lin.lu.solve(rv);
+    if (!dz.allFinite()) {
+      if (fresh) return out;
+      refresh();
+      continue;
+    }
     // Limit the step (scaled units): 50 mm on lengths, 0.3 rad on roll, pitch and the swingarm,
     // 0.05 rad on yaw and steer, 0.2 on slips.
     double limit = 1.0;
@@ -161,23 +194,19 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
     TrimState trial{};
     std::array<double, kUnknowns> rt{};
     bool accepted = false;
-    // Backtracking on |r|^2 (Armijo) from the Newton point. Each trial point is first restored on
-    // the stiff block: the rows a tyre's load dominates (vertical force, pitch, fork, swingarm) are
-    // re-solved for pivot height, pitch and the two travels with the same Jacobian block. A stiff
-    // tyre turns the contact height's curvature in the roll step into large loads; without this,
-    // the search would crawl. (An affine-invariant natural-monotonicity test was tried instead:
-    // with near-singular Jacobians it accepted steps that grew the residual.)
-    Eigen::Matrix4d block;
-    for (int i = 0; i < 4; ++i)
-      for (int k = 0; k < 4; ++k) block(i, k) = jac(kStiffRows[i], kStiffCols[k]);
-    const Eigen::PartialPivLU<Eigen::Matrix4d> block_lu(block);
+    // Backtracking on |r|^2 (Armijo). A trial point that fails is first restored on the stiff
+    // block: the rows a tyre's load dominates (vertical force, pitch, fork, swingarm) are re-solved
+    // for pivot height, pitch and the two travels with the same Jacobian block. A stiff tyre turns
+    // the contact height's curvature in the roll step into large loads; without this the search
+    // would crawl. (An affine-invariant natural-monotonicity test was tried instead: with
+    // near-singular Jacobians it accepted steps that grew the residual.)
+    // `rp` holds the residual at `p` on entry and on return.
     auto restore = [&](TrimState& p, std::array<double, kUnknowns>& rp) {
-      residual_double(m, c, p, rp, nullptr, mode);
       for (int k = 0; k < 3; ++k) {
         Eigen::Vector4d v;
         for (int i = 0; i < 4; ++i) v[i] = rp[kStiffRows[i]];
         if (!v.allFinite() || v.norm() < opt.tolerance) return;
-        const Eigen::Vector4d d = -block_lu.solve(v);
+        const Eigen::Vector4d d = -lin.block_lu.solve(v);
         if (!d.allFinite()) return;
         TrimState q = p;
         for (int i = 0; i < 4; ++i) q[kStiffCols[i]] += d[i] * scale[kStiffCols[i]];
@@ -190,25 +219,29 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
         rp = rq;
       }
     };
-    for (int ls = 0; ls < 14 && !accepted; ++ls) {
+    const int searches = fresh ? 14 : 1;  // a chord step is taken whole or not at all
+    double ft = f;
+    for (int ls = 0; ls < searches && !accepted; ++ls) {
       for (int i = 0; i < kUnknowns; ++i) trial[i] = x[i] + alpha * dz[i] * scale[i];
-      restore(trial, rt);
-      const double ft = sum_sq(rt);
-      if (ft <= f * (1.0 - 1e-4 * alpha)) {
-        accepted = true;
-        f = ft;
-        break;
+      residual_double(m, c, trial, rt, nullptr, mode);
+      ft = sum_sq(rt);
+      if (!(ft <= f * (1.0 - 1e-4 * alpha))) {  // only then is the restoration worth its cost
+        restore(trial, rt);
+        ft = sum_sq(rt);
       }
-      alpha *= 0.5;
+      if (ft <= f * (1.0 - 1e-4 * alpha)) accepted = true;
+      else alpha *= 0.5;
+    }
+    const double contraction = std::sqrt(ft / f);
+    if (debug) {
+      std::fprintf(stderr, "it %d %s alpha %.3g accepted %d f %.3e contraction %.3g\n", it, fresh ? "newton" : "chord",
+                   alpha, accepted, ft, contraction);
+    }
+    if (!fresh && (!accepted || contraction > 0.5)) {
+      refresh();  // the old Jacobian no longer serves: take a true Newton step from here
+      continue;
     }
     ++out.iterations;
-    if (std::getenv("PITLANE_DEBUG")) {
-      std::fprintf(stderr, "it %d alpha %.3g accepted %d f %.3e limit %.3g\n x:", it, alpha, accepted, f, limit);
-      for (double e : x) std::fprintf(stderr, " %.4g", e);
-      std::fprintf(stderr, "\n dz:");
-      for (int i = 0; i < kUnknowns; ++i) std::fprintf(stderr, " %.3g", dz[i]);
-      std::fprintf(stderr, "\n");
-    }
     if (!accepted) return out;
     // Creeping steps mean the local model is poor here: give up early, the caller continues
     // from an easier condition instead of burning iterations.
@@ -216,11 +249,15 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
     if (stalls >= 4) return out;
     x = trial;
     r = rt;
+    f = ft;
     out.residual = max_abs(r);
     if (out.residual < opt.tolerance) {
       out.converged = true;
       return out;
     }
+    // Keep this Jacobian for chord steps while the residual contracts well with it.
+    if (contraction < 0.25 && alpha == 1.0) fresh = false;
+    else refresh();
   }
   return out;
 }
@@ -228,15 +265,19 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
 // Newton in the mode the starting effort implies; when the converged effort has the other sign
 // (drive needed where braking was guessed, or the reverse), once more in the other mode. Where both
 // disagree the effort is zero to within the tolerance and either answer is the same.
-NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt) {
+NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt,
+                     Linearisation* cache = nullptr) {
+  Linearisation local;
+  Linearisation& lin = cache ? *cache : local;
   const double mode = mode_of(x);
-  NewtonOutcome out = newton_in_mode(m, c, x, opt, mode);
+  NewtonOutcome out = newton_in_mode(m, c, x, opt, mode, lin);
   if (out.converged && mode_of(x) != mode) {
     TrimState again = x;
-    const NewtonOutcome second = newton_in_mode(m, c, again, opt, mode_of(x));
+    const NewtonOutcome second = newton_in_mode(m, c, again, opt, mode_of(x), lin);
     if (second.converged && mode_of(again) == mode_of(x)) {
       x = again;
       out.iterations += second.iterations;
+      out.jacobians += second.jacobians;
       out.residual = second.residual;
     }
   }
@@ -291,7 +332,7 @@ TrimState initial_guess(const Model& m, const Condition& c) {
   // geometry, which is nearly linear). Matched on the penetrations themselves, as stiff tyres
   // turn a micrometre of height into newtons.
   const double kf = d.front_tire.radial_stiffness, kr = d.rear_tire.radial_stiffness;
-  for (int k = 0; k < 4; ++k) {
+  {
     const double e = 1e-6;
     eq::Outputs o0, oh, op;
     std::array<double, kUnknowns> r{};
@@ -301,14 +342,17 @@ TrimState initial_guess(const Model& m, const Condition& c) {
     residual_double(m, c, x, r, &o0);
     residual_double(m, c, xh, r, &oh);
     residual_double(m, c, xp, r, &op);
-    const double f1 = (o0.front_load - nf) / kf, f2 = (o0.rear_load - nr) / kr;
-    if (std::abs(f1) + std::abs(f2) < 1e-12) break;
     const double a11 = (oh.front_load - o0.front_load) / (kf * e), a12 = (op.front_load - o0.front_load) / (kf * e);
     const double a21 = (oh.rear_load - o0.rear_load) / (kr * e), a22 = (op.rear_load - o0.rear_load) / (kr * e);
     const double det = a11 * a22 - a12 * a21;
-    if (std::abs(det) < 1e-9) break;
-    x[u_pivot_height] -= (a22 * f1 - a12 * f2) / det;
-    x[u_pitch] -= (-a21 * f1 + a11 * f2) / det;
+    // Chord iterations with the derivatives of the first point.
+    for (int k = 0; k < 4 && std::abs(det) > 1e-9; ++k) {
+      if (k > 0) residual_double(m, c, x, r, &o0);
+      const double f1 = (o0.front_load - nf) / kf, f2 = (o0.rear_load - nr) / kr;
+      if (std::abs(f1) + std::abs(f2) < 1e-9) break;
+      x[u_pivot_height] -= (a22 * f1 - a12 * f2) / det;
+      x[u_pitch] -= (-a21 * f1 + a11 * f2) / det;
+    }
   }
   if (long_force >= 0.0) {
     x[u_effort] = long_force * m.rear_radius / m.sprocket_radius;
@@ -331,10 +375,13 @@ bool past_peak(const Tire& t, double load, double kappa, double alpha, double ga
   return (a.fx - b.fx) <= 0.0 || (cc.fy - dd.fy) <= 0.0;
 }
 
-void fill_quantities(const Model& m, const Condition& c, TrimResult& res) {
+// Evaluates the state once for everything a trim reports: quantities, points, flags and the
+// residual. Returns whether the rear linkage closes there.
+bool fill_quantities(const Model& m, const Condition& c, TrimResult& res) {
   std::array<double, kUnknowns> r{};
   eq::Outputs o;
   residual_double(m, c, res.state, r, &o);
+  res.residual = max_abs(r);
   const TrimState& x = res.state;
   auto set = [&](Q q, double v) { res.quantities[static_cast<int>(q)] = v; };
   const double wb = la::norm(o.front_contact - o.rear_contact);
@@ -400,6 +447,7 @@ void fill_quantities(const Model& m, const Condition& c, TrimResult& res) {
   if (x[u_fork_travel] > d.fork.stroke - d.fork.stops.bottoming_clearance) res.flags.push_back("front_bottomed");
   if (o.shock_travel < 0.0) res.flags.push_back("rear_topped_out");
   if (o.shock_travel > d.shock.stroke - d.shock.stops.bottoming_clearance) res.flags.push_back("rear_bottomed");
+  return o.linkage_ok;
 }
 
 std::string describe(const Condition& c) {
@@ -408,15 +456,31 @@ std::string describe(const Condition& c) {
   return (c.name.empty() ? std::string() : "'" + c.name + "' (") + buf + (c.name.empty() ? "" : ")");
 }
 
-Condition scaled(const Condition& c, double lambda) {
+// A straight path in condition space for continuation: from `from` (lambda 0) to `to` (lambda 1).
+struct Path {
+  Condition from, to;
+  Condition at(double lambda) const {
+    Condition s = to;
+    auto mix = [&](double a, double b) { return a + lambda * (b - a); };
+    s.speed = mix(from.speed, to.speed);
+    s.ax = mix(from.ax, to.ax);
+    s.ay = mix(from.ay, to.ay);
+    s.front_brake_share = mix(from.front_brake_share, to.front_brake_share);
+    s.engine_brake_share = mix(from.engine_brake_share, to.engine_brake_share);
+    return s;
+  }
+};
+
+// From straight running at the condition's speed.
+Path from_straight(const Condition& c) {
   Condition s = c;
-  s.ax = c.ax * lambda;
-  s.ay = c.ay * lambda;
-  return s;
+  s.ax = 0.0;
+  s.ay = 0.0;
+  return {s, c};
 }
 
 // Classifies a converged state; returns ok or the failure it shows.
-TrimStatus classify(const Model& m, const Condition& c, const TrimResult& res, std::string& why) {
+TrimStatus classify(const Model& m, const TrimResult& res, bool linkage_closes, std::string& why) {
   if (res[Q::front_load] <= 0.0) {
     why = "the front wheel lifts (wheelie)";
     return TrimStatus::wheelie;
@@ -433,20 +497,17 @@ TrimStatus classify(const Model& m, const Condition& c, const TrimResult& res, s
           " tyre is past its peak force: it cannot hold this condition (friction limit)";
     return TrimStatus::friction_limit;
   }
-  eq::Outputs o;
-  std::array<double, kUnknowns> r{};
-  residual_double(m, c, res.state, r, &o);
-  if (!o.linkage_ok) {
+  if (!linkage_closes) {
     why = "the rear linkage cannot close at this swingarm position (impossible geometry)";
     return TrimStatus::impossible_geometry;
   }
   return TrimStatus::ok;
 }
 
-char fmt_buf[64];
 std::string num(double v, int digits = 2) {
-  std::snprintf(fmt_buf, sizeof fmt_buf, "%.*f", digits, v);
-  return fmt_buf;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
 }
 
 }  // namespace
@@ -494,15 +555,24 @@ std::vector<Issue> validate_condition(const Condition& c) {
 namespace {
 
 bool wheel_lifted(const Model& m, const Condition& c, const TrimState& x) {
-  TrimResult probe;
-  probe.state = x;
-  fill_quantities(m, c, probe);
-  return probe[Q::front_load] <= 0.0 || probe[Q::rear_load] <= 0.0;
+  std::array<double, kUnknowns> r{};
+  eq::Outputs o;
+  residual_double(m, c, x, r, &o);
+  return o.front_load <= 0.0 || o.rear_load <= 0.0;
 }
 
-// Continuation in the accelerations, lambda scaling (ax, ay), from a converged state at `from`
-// towards `to`, with adaptive steps. Stops at `to`, where a wheel lifts, when the step becomes
-// tiny (a limit of the equations) or when the iteration budget is spent.
+// Iterations and Jacobians spent on one trim.
+struct Work {
+  int iterations = 0, jacobians = 0;
+  void add(const NewtonOutcome& n) {
+    iterations += n.iterations;
+    jacobians += n.jacobians;
+  }
+};
+
+// Continuation along a path of conditions from a converged state at lambda `from` towards `to`,
+// with adaptive steps. Stops at `to`, where a wheel lifts, when the step becomes tiny (a limit of
+// the equations) or when the iteration budget is spent.
 struct March {
   double reached = 0.0;  // last lambda converged with both wheels down
   TrimState state{};
@@ -511,19 +581,19 @@ struct March {
   TrimState lifted_state{};
 };
 
-March march(const Model& m, const Condition& c, double from, const TrimState& x0, double to, const TrimOptions& opt,
-            int& iterations, int budget) {
+March march(const Model& m, const Path& path, double from, const TrimState& x0, double to, const TrimOptions& opt,
+            Work& work, int budget, double resolution = 1024.0) {
   March out;
   out.reached = from;
   out.state = x0;
   double step = 0.25 * (to - from);
-  const double min_step = (to - from) / 1024.0;
-  while (out.reached < to && step > min_step && iterations < budget) {
+  const double min_step = (to - from) / resolution;
+  while (out.reached < to && step > min_step && work.iterations < budget) {
     const double lambda = std::min(to, out.reached + step);
     TrimState xt = out.state;
-    const Condition cl = scaled(c, lambda);
+    const Condition cl = path.at(lambda);
     NewtonOutcome ns = newton(m, cl, xt, opt);
-    iterations += ns.iterations;
+    work.add(ns);
     if (ns.converged && !plausible(xt)) ns.converged = false;
     if (!ns.converged) {
       step *= 0.5;
@@ -544,11 +614,11 @@ March march(const Model& m, const Condition& c, double from, const TrimState& x0
 
 // The lambda at which a wheel's load reaches zero, between `lo` (both wheels down, state x_lo)
 // and `hi` (lifted), by bisection with warm starts.
-double lift_onset(const Model& m, const Condition& c, double lo, TrimState x_lo, double hi, const TrimOptions& opt,
-                  int& iterations, int budget) {
-  for (int k = 0; k < 16 && hi - lo > 1e-4 && iterations < budget; ++k) {
+double lift_onset(const Model& m, const Path& path, double lo, TrimState x_lo, double hi, const TrimOptions& opt,
+                  Work& work, int budget) {
+  for (int k = 0; k < 16 && hi - lo > 1e-4 && work.iterations < budget; ++k) {
     const double mid = 0.5 * (lo + hi);
-    March mm = march(m, c, lo, x_lo, mid, opt, iterations, budget);
+    March mm = march(m, path, lo, x_lo, mid, opt, work, budget);
     if (mm.lifted) {
       lo = mm.reached;
       x_lo = mm.state;
@@ -563,17 +633,50 @@ double lift_onset(const Model& m, const Condition& c, double lo, TrimState x_lo,
   return 0.5 * (lo + hi);
 }
 
-std::string at_accel(const Condition& c, double lambda, double gravity) {
-  return "ax " + num(c.ax * lambda) + " m/s^2 (" + num(c.ax * lambda / gravity) + " g), ay " + num(c.ay * lambda) +
-         " m/s^2 (" + num(c.ay * lambda / gravity) + " g)";
+std::string at_accel(const Condition& c, double gravity) {
+  return "ax " + num(c.ax) + " m/s^2 (" + num(c.ax / gravity) + " g), ay " + num(c.ay) + " m/s^2 (" +
+         num(c.ay / gravity) + " g)";
 }
 
 // Budget of Newton iterations for one trim, hard cases included: a bound on its time.
 constexpr int kIterationBudget = 2500;
 
-}  // namespace
+// Why there is no equilibrium just beyond the last one found on a path (state x at condition cl).
+void explain_limit(const Model& m, const Condition& c, const Condition& cl, const TrimState& x, const Work& work,
+                   TrimResult& res) {
+  TrimResult last;
+  last.state = x;
+  const bool closes = fill_quantities(m, cl, last);
+  const std::string near = " near " + at_accel(cl, m.gravity);
+  const double total = last[Q::front_load] + last[Q::rear_load];
+  const std::string head = "no equilibrium at " + describe(c) + ": ";
+  if (!closes) {
+    res.status = TrimStatus::impossible_geometry;
+    res.message = head + "the rear linkage cannot close" + near;
+  } else if (last[Q::front_load] < 0.05 * total) {
+    res.status = TrimStatus::wheelie;
+    res.message = head + "the front wheel lifts (wheelie)" + near;
+  } else if (last[Q::rear_load] < 0.05 * total) {
+    res.status = TrimStatus::stoppie;
+    res.message = head + "the rear wheel lifts (stoppie)" + near;
+  } else if (std::max(last[Q::front_grip_usage], last[Q::rear_grip_usage]) > 0.8) {
+    const bool front = last[Q::front_grip_usage] >= last[Q::rear_grip_usage];
+    res.status = TrimStatus::friction_limit;
+    res.message = head + "the " + (front ? "front" : "rear") +
+                  " tyre cannot supply the force (friction limit); its grip is used up" + near;
+  } else {
+    res.status = TrimStatus::no_convergence;
+    res.message = "no equilibrium found at " + describe(c) +
+                  (work.iterations >= kIterationBudget ? " within the iteration budget" : "") +
+                  "; the last one found was" + near;
+  }
+}
 
-TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt, const TrimState* warm) {
+// One trim. `warm` is a neighbouring solution and `warm_condition` its condition (continuation
+// then runs from there); `lin`, when given, carries the Jacobian last computed (the neighbour's)
+// for chord steps and receives this solve's.
+TrimResult solve(const Model& m, const Condition& c, const TrimOptions& opt, const TrimState* warm,
+                 const Condition* warm_condition, Linearisation* lin) {
   TrimResult res;
   res.condition = c;
   if (auto issues = validate_condition(c); !issues.empty()) {
@@ -582,25 +685,29 @@ TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt
     for (size_t i = 1; i < issues.size(); ++i) res.message += "; " + issues[i].path + " " + issues[i].message;
     return res;
   }
-  int iterations = 0;
+  Work work;
   TrimState x = warm ? *warm : initial_guess(m, c);
-  NewtonOutcome nt = newton(m, c, x, opt);
-  iterations += nt.iterations;
+  if (lin && !warm) lin->valid = false;
+  NewtonOutcome nt = newton(m, c, x, opt, lin);
+  work.add(nt);
   if (nt.converged && !plausible(x)) nt.converged = false;
-  if (!nt.converged && warm) {  // a poor neighbour: start again from the estimate
-    x = initial_guess(m, c);
-    nt = newton(m, c, x, opt);
-    iterations += nt.iterations;
-    if (nt.converged && !plausible(x)) nt.converged = false;
-  }
 
-  // Straight running at this speed: the start of any continuation.
-  auto straight = [&](TrimState& x0) {
-    const Condition c0 = scaled(c, 0.0);
-    x0 = initial_guess(m, c0);
-    const NewtonOutcome n0 = newton(m, c0, x0, opt);
-    iterations += n0.iterations;
-    return n0.converged;
+  // Continuation: from the neighbour when there is one, else from straight running.
+  Path path = from_straight(c);
+  bool have_start = false, from_neighbour = false;
+  TrimState start{};
+  if (!nt.converged && warm && warm_condition) {
+    path = Path{*warm_condition, c};
+    start = *warm;
+    have_start = from_neighbour = true;
+  }
+  auto straight_start = [&] {
+    path = from_straight(c);
+    start = initial_guess(m, path.from);
+    const NewtonOutcome n0 = newton(m, path.from, start, opt);
+    work.add(n0);
+    have_start = n0.converged;
+    return have_start;
   };
 
   bool lifted = false;
@@ -608,17 +715,25 @@ TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt
   TrimState lift_state{};
   if (nt.converged && wheel_lifted(m, c, x)) {
     lifted = true;
-    if (!straight(lift_state)) lift_lo = -1.0;
+    if (!straight_start()) lift_lo = -1.0;
+    lift_state = start;
   } else if (!nt.converged) {
-    TrimState x0;
-    if (!straight(x0)) {
+    if (!have_start && !straight_start()) {
       res.status = TrimStatus::no_convergence;
-      res.iterations = iterations;
+      res.iterations = work.iterations;
+      res.jacobians = work.jacobians;
       res.residual = nt.residual;
       res.message = "no equilibrium found even in straight running at " + num(c.speed) + " m/s; check the vehicle";
       return res;
     }
-    const March mr = march(m, c, 0.0, x0, 1.0, opt, iterations, kIterationBudget);
+    // Where the limit lies matters to a single trim's answer. A sweep's failed row starting from
+    // its neighbour one grid step away needs only a coarse path: the limit lies within that step.
+    const double resolution = opt.locate_limits ? 1024.0 : from_neighbour ? 16.0 : 64.0;
+    March mr = march(m, path, 0.0, start, 1.0, opt, work, kIterationBudget, resolution);
+    if (!mr.lifted && mr.reached < 1.0 && from_neighbour && opt.locate_limits && work.iterations < kIterationBudget) {
+      // The neighbour's path failed: the straight-running one may still get there.
+      if (straight_start()) mr = march(m, path, 0.0, start, 1.0, opt, work, kIterationBudget, resolution);
+    }
     if (mr.lifted) {
       lifted = true;
       lift_lo = mr.reached;
@@ -629,59 +744,33 @@ TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt
       x = mr.state;
       nt.converged = true;
     } else {
-      // The equations have no solution just beyond mr.reached: say which margin ran out there.
-      TrimResult last;
-      last.state = mr.state;
-      const Condition cl = scaled(c, mr.reached);
-      fill_quantities(m, cl, last);
-      eq::Outputs o;
-      std::array<double, kUnknowns> r{};
-      residual_double(m, cl, mr.state, r, &o);
-      res.iterations = iterations;
+      explain_limit(m, c, path.at(mr.reached), mr.state, work, res);
+      res.iterations = work.iterations;
+      res.jacobians = work.jacobians;
       res.residual = nt.residual;
-      const std::string near = " near " + at_accel(c, mr.reached, m.gravity);
-      const double total = last[Q::front_load] + last[Q::rear_load];
-      if (!o.linkage_ok) {
-        res.status = TrimStatus::impossible_geometry;
-        res.message = "no equilibrium at " + describe(c) + ": the rear linkage cannot close" + near;
-      } else if (last[Q::front_load] < 0.05 * total) {
-        res.status = TrimStatus::wheelie;
-        res.message = "no equilibrium at " + describe(c) + ": the front wheel lifts (wheelie)" + near;
-      } else if (last[Q::rear_load] < 0.05 * total) {
-        res.status = TrimStatus::stoppie;
-        res.message = "no equilibrium at " + describe(c) + ": the rear wheel lifts (stoppie)" + near;
-      } else if (std::max(last[Q::front_grip_usage], last[Q::rear_grip_usage]) > 0.8) {
-        const bool front = last[Q::front_grip_usage] >= last[Q::rear_grip_usage];
-        res.status = TrimStatus::friction_limit;
-        res.message = "no equilibrium at " + describe(c) + ": the " + (front ? "front" : "rear") +
-                      " tyre cannot supply the force (friction limit); its grip is used up" + near;
-      } else if (iterations >= kIterationBudget) {
-        res.status = TrimStatus::no_convergence;
-        res.message = "no equilibrium found at " + describe(c) + " within the iteration budget; the last one found was" + near;
-      } else {
-        res.status = TrimStatus::no_convergence;
-        res.message = "no equilibrium found at " + describe(c) + "; the last one found was" + near;
-      }
       return res;
     }
   }
 
-  res.iterations = iterations;
   res.state = x;
-  fill_quantities(m, c, res);
-  std::array<double, kUnknowns> r{};
-  residual_double(m, c, res.state, r);
-  res.residual = max_abs(r);
+  const bool closes = fill_quantities(m, c, res);
   std::string why;
-  res.status = classify(m, c, res, why);
-  if (lifted && lift_lo >= 0.0) {
-    const double onset = lift_onset(m, c, lift_lo, lift_state, lift_hi, opt, iterations, kIterationBudget);
-    res.iterations = iterations;
+  res.status = classify(m, res, closes, why);
+  if (lifted && lift_lo >= 0.0 && opt.locate_limits) {
+    const double onset = lift_onset(m, path, lift_lo, lift_state, lift_hi, opt, work, kIterationBudget);
     why += "; the " + std::string(res.status == TrimStatus::wheelie ? "front" : "rear") + " load reaches zero near " +
-           at_accel(c, onset, m.gravity);
+           at_accel(path.at(onset), m.gravity);
   }
+  res.iterations = work.iterations;
+  res.jacobians = work.jacobians;
   if (res.status != TrimStatus::ok) res.message = "no equilibrium at " + describe(c) + ": " + why;
   return res;
+}
+
+}  // namespace
+
+TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt, const TrimState* warm) {
+  return solve(m, c, opt, warm, nullptr, nullptr);
 }
 
 std::vector<double> axis_values(const SweepAxis& a) {
@@ -694,22 +783,61 @@ std::vector<double> axis_values(const SweepAxis& a) {
   return v;
 }
 
+// The visiting order of an axis: from the value nearest zero (the easiest trims) outward, first
+// up then down, so that every point has its inner neighbour solved before it.
+std::vector<size_t> outward_order(const std::vector<double>& v) {
+  size_t start = 0;
+  for (size_t i = 1; i < v.size(); ++i)
+    if (std::abs(v[i]) < std::abs(v[start])) start = i;
+  std::vector<size_t> order;
+  for (size_t i = start; i < v.size(); ++i) order.push_back(i);
+  for (size_t i = start; i-- > 0;) order.push_back(i);
+  return order;
+}
+
 std::vector<TrimResult> solve_sweep(const Model& m, const Condition& base, const SweepAxis& ax, const SweepAxis& ay,
-                                    const TrimOptions& opt) {
+                                    const TrimOptions& options) {
+  TrimOptions opt = options;
+  opt.locate_limits = false;
+  // A converging sweep point takes under ten steps; one that has not converged in twelve sits
+  // beyond a limit, and the continuation finds which.
+  opt.max_iterations = std::min(opt.max_iterations, 12);
   const std::vector<double> xs = axis_values(ax), ys = axis_values(ay);
-  std::vector<TrimResult> out;
-  out.reserve(xs.size() * ys.size());
-  std::vector<const TrimResult*> above(ys.size(), nullptr);
-  for (size_t i = 0; i < xs.size(); ++i) {
-    const TrimResult* left = nullptr;
-    for (size_t j = 0; j < ys.size(); ++j) {
+  const size_t nx = xs.size(), ny = ys.size();
+  std::vector<TrimResult> out(nx * ny);
+  std::vector<bool> done(nx * ny, false);
+  auto at = [&](size_t i, size_t j) -> const TrimResult* { return done[i * ny + j] ? &out[i * ny + j] : nullptr; };
+  const std::vector<size_t> row_order = outward_order(xs), col_order = outward_order(ys);
+  const size_t i0 = row_order.front(), j0 = col_order.front();
+  Linearisation lin;
+  const TrimResult* last = nullptr;
+  for (size_t i : row_order) {
+    const size_t inner_row = i > i0 ? i - 1 : i + 1;  // the neighbouring row nearer zero
+    const TrimResult* last_ok = nullptr;              // in this row
+    for (size_t j : col_order) {
       Condition c = base;
       c.ax = xs[i];
       c.ay = ys[j];
-      const TrimResult* warm = left && left->ok() ? left : (above[j] && above[j]->ok() ? above[j] : nullptr);
-      out.push_back(solve_trim(m, c, opt, warm ? &warm->state : nullptr));
-      left = &out.back();
-      above[j] = &out.back();
+      const size_t inner_col = j > j0 ? j - 1 : j + 1;
+      const TrimResult* left = j != j0 ? at(i, inner_col) : nullptr;
+      const TrimResult* above = i != i0 ? at(inner_row, j) : nullptr;
+      // Beyond a limit whole rows fail: the converged point nearest inward in this column.
+      const TrimResult* inward = nullptr;
+      for (size_t k = i; k != i0 && !inward;) {
+        k = k > i0 ? k - 1 : k + 1;
+        if (const TrimResult* p = at(k, j); p && p->ok()) inward = p;
+      }
+      // The nearest converged neighbour: in the row, in the inner row, the last converged one in
+      // the row, or inward in the column (a failed point still starts from where the equations
+      // were solved, so the continuation to it is short).
+      const TrimResult* warm = left && left->ok() ? left : above && above->ok() ? above : last_ok ? last_ok : inward;
+      // The Jacobian carried over is the last one computed: it serves only the point solved last.
+      if (warm != last) lin.valid = false;
+      TrimResult& r = out[i * ny + j];
+      r = solve(m, c, opt, warm ? &warm->state : nullptr, warm ? &warm->condition : nullptr, &lin);
+      done[i * ny + j] = true;
+      last = &r;
+      if (r.ok()) last_ok = &r;
     }
   }
   return out;

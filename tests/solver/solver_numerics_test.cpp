@@ -83,7 +83,7 @@ TEST(Convergence, ResidualBelowToleranceAndQuadraticTail) {
   for (const Condition& c : {condition(0, 0, 0), condition(60, -8, 0, 1.0), condition(30, 5, 6), condition(40, 0, 9)}) {
     const TrimResult t = solved(m, c);
     EXPECT_LT(t.residual, 1e-9);
-    EXPECT_LE(t.iterations, 12) << "speed " << c.speed << " ax " << c.ax << " ay " << c.ay;
+    EXPECT_LE(t.jacobians, 8) << "speed " << c.speed << " ax " << c.ax << " ay " << c.ay;
     const auto r = evaluate_residual_only(m, c, t.state);
     for (double e : r) EXPECT_LT(std::abs(e), 1e-9);
   }
@@ -94,7 +94,8 @@ TEST(Convergence, WarmStartFromANeighbourTakesFewIterations) {
   const TrimResult a = solved(m, condition(40, -4.0, 3.0, 0.8));
   const TrimResult b = solve_trim(m, condition(40, -4.1, 3.0, 0.8), {}, &a.state);
   ASSERT_TRUE(b.ok());
-  EXPECT_LE(b.iterations, 3);
+  EXPECT_LE(b.jacobians, 2);
+  EXPECT_LE(b.iterations, 5);
   const TrimResult cold = solved(m, condition(40, -4.1, 3.0, 0.8));
   for (int i = 0; i < kQuantityCount; ++i)
     EXPECT_NEAR(b.quantities[i], cold.quantities[i], 1e-7 * std::max(1.0, std::abs(cold.quantities[i])));

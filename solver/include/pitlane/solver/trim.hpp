@@ -67,7 +67,11 @@ enum U : int {
 
 struct TrimOptions {
   double tolerance = 1e-9;  // on the scaled residual, max norm
-  int max_iterations = 60;
+  int max_iterations = 60;  // per Newton solve
+  // On a failure, find where the limit lies (the wheel starts to lift, the grip runs out) as
+  // precisely as the continuation allows. Sweeps turn it off: their failed rows say only which
+  // limit, roughly where.
+  bool locate_limits = true;
 };
 
 // Key points of the trimmed vehicle in the road frame (x along the velocity of the centre of mass,
@@ -84,7 +88,8 @@ struct TrimResult {
   Condition condition;
   TrimStatus status = TrimStatus::no_convergence;
   std::string message;
-  int iterations = 0;
+  int iterations = 0;      // linear steps taken (Newton and chord)
+  int jacobians = 0;       // exact Jacobians evaluated
   double residual = 0.0;  // scaled, max norm
   Quantities quantities{};
   std::vector<std::string> flags;  // "front_bottomed", "rear_topped_out", ...

@@ -1,0 +1,113 @@
+// Timings of the trim solver on the reference bike: cold trims, warm-started sweep points, one
+// exact Jacobian, one residual, a 101 x 101 sweep.
+#include <benchmark/benchmark.h>
+
+#include "pitlane/api/codec.hpp"
+#include "pitlane/api/reference.hpp"
+
+namespace {
+
+using namespace pitlane;
+
+const Model& reference_model() {
+  static const Model model = [] {
+    auto doc = api::parse_json(api::reference_vehicle_json());
+    auto v = api::vehicle_from_json(*doc);
+    return *build_model(*v);
+  }();
+  return model;
+}
+
+Condition cond(double speed, double ax, double ay, double share = 1.0) {
+  Condition c;
+  c.speed = speed;
+  c.ax = ax;
+  c.ay = ay;
+  c.front_brake_share = share;
+  return c;
+}
+
+// From the design-attitude estimate, no neighbour: the four conditions of the paper's calibration.
+void BM_TrimCold(benchmark::State& state) {
+  const Model& m = reference_model();
+  const Condition cs[] = {cond(0, 0, 0), cond(60, -8, 0), cond(50, -8, 0), cond(30, 5, 6, 0.5)};
+  const Condition& c = cs[state.range(0)];
+  int iterations = 0, jacobians = 0;
+  for (auto _ : state) {
+    TrimResult t = solve_trim(m, c);
+    iterations = t.iterations;
+    jacobians = t.jacobians;
+    benchmark::DoNotOptimize(t.quantities);
+  }
+  state.counters["steps"] = iterations;
+  state.counters["jacobians"] = jacobians;
+}
+BENCHMARK(BM_TrimCold)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+
+// A sweep point warm-started from its neighbour 0.1 m/s^2 away.
+void BM_TrimWarm(benchmark::State& state) {
+  const Model& m = reference_model();
+  const TrimResult neighbour = solve_trim(m, cond(40, -4.0, 3.0));
+  const Condition c = cond(40, -4.1, 3.0);
+  int iterations = 0, jacobians = 0;
+  for (auto _ : state) {
+    TrimResult t = solve_trim(m, c, {}, &neighbour.state);
+    iterations = t.iterations;
+    jacobians = t.jacobians;
+    benchmark::DoNotOptimize(t.quantities);
+  }
+  state.counters["steps"] = iterations;
+  state.counters["jacobians"] = jacobians;
+}
+BENCHMARK(BM_TrimWarm)->Unit(benchmark::kMicrosecond);
+
+// The cost of one point of a sweep: 101 converging conditions in a row, each warm-started (state
+// and Jacobian) from its neighbour 0.1 m/s^2 away. Time per point.
+void BM_SweepPointWarm(benchmark::State& state) {
+  const Model& m = reference_model();
+  int jacobians = 0, iterations = 0;
+  for (auto _ : state) {
+    auto rows = solve_sweep(m, cond(40, 0, 3.0, 0.8), {-8, 2, 0.1}, {3, 3, 0});
+    jacobians = iterations = 0;
+    for (const auto& r : rows) {
+      jacobians += r.jacobians;
+      iterations += r.iterations;
+    }
+    benchmark::DoNotOptimize(rows.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 101);
+  state.counters["jacobians_per_point"] = jacobians / 101.0;
+  state.counters["steps_per_point"] = iterations / 101.0;
+}
+BENCHMARK(BM_SweepPointWarm)->Unit(benchmark::kMicrosecond);
+
+void BM_Jacobian(benchmark::State& state) {
+  const Model& m = reference_model();
+  const Condition c = cond(30, 5, 6, 0.5);
+  const TrimResult t = solve_trim(m, c);
+  for (auto _ : state) benchmark::DoNotOptimize(evaluate_residual(m, c, t.state));
+}
+BENCHMARK(BM_Jacobian)->Unit(benchmark::kMicrosecond);
+
+void BM_Residual(benchmark::State& state) {
+  const Model& m = reference_model();
+  const Condition c = cond(30, 5, 6, 0.5);
+  const TrimResult t = solve_trim(m, c);
+  for (auto _ : state) benchmark::DoNotOptimize(evaluate_residual_only(m, c, t.state));
+}
+BENCHMARK(BM_Residual)->Unit(benchmark::kMicrosecond);
+
+// 101 x 101 grid at 40 m/s: ax -10..10, ay 0..10 m/s^2, continuation from neighbours; failed
+// points (wheelie, friction limit) included.
+void BM_Sweep101x101(benchmark::State& state) {
+  const Model& m = reference_model();
+  for (auto _ : state) {
+    auto rows = solve_sweep(m, cond(40, 0, 0, 0.8), {-10, 10, 0.2}, {0, 10, 0.1});
+    benchmark::DoNotOptimize(rows.data());
+  }
+}
+BENCHMARK(BM_Sweep101x101)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();
