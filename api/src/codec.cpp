@@ -466,6 +466,7 @@ json trim_to_json(const TrimResult& t) {
           {"status", std::string(status_code(t.status))},
           {"message", t.message},
           {"iterations", t.iterations},
+          {"jacobians", t.jacobians},
           {"residual", std::isfinite(t.residual) ? json(t.residual) : json(nullptr)},
           {"quantities", q},
           {"flags", t.flags}};

@@ -111,6 +111,7 @@ std::string fmt_display(std::string_view name, Unit unit, double si) {
   const double v = si * du.factor;
   const double a = std::abs(v);
   const int digits = a >= 1000 ? 0 : a >= 100 ? 1 : a >= 10 ? 2 : 3;
+  if (a < 0.5 * std::pow(10.0, -digits)) return fmt::format("{:.{}f}", 0.0, digits);  // no "-0.000"
   return fmt::format("{:.{}f}", v, digits);
 }
 
@@ -128,7 +129,8 @@ void print_trim_table(const Model& model, const TrimResult& t) {
     fmt::print("status      {}\n            {}\n", status_code(t.status), t.message);
     return;
   }
-  fmt::print("status      ok ({} Newton iterations, scaled residual {:.1e})\n", t.iterations, t.residual);
+  fmt::print("status      ok ({} Newton steps, {} exact Jacobians, scaled residual {:.1e})\n", t.iterations, t.jacobians,
+             t.residual);
   if (!t.flags.empty()) {
     std::string f;
     for (const auto& s : t.flags) f += (f.empty() ? "" : ", ") + s;

@@ -83,7 +83,7 @@ TEST(api_setup_apply, valid_values_change_the_vehicle_and_only_the_copy) {
                        {"fork.spring.preload", 123.4},      // continuous
                        {"fork.offset_x", 0.0345},           // 0.5 mm grid from 20 mm
                        {"transmission.pinion_teeth", 15.0},  // in the catalogue
-                       {"rear_linkage.rod_length", 0.085},
+                       {"rear_linkage.rod_length", 0.0950},  // on the 0.5 mm grid
                        {"rider.mass", 45.0}};               // the range's end is settable
   auto r = apply_setup(ref, setup);
   ASSERT_TRUE(r) << describe(r.error());
@@ -190,7 +190,8 @@ TEST(api_parameters, design_paths_are_parameters) {
     EXPECT_TRUE(has(p)) << p;
   EXPECT_FALSE(has("schema_version"));
   EXPECT_FALSE(has("shock.spring.progressive.coefficients"));  // absent section, absent paths
-  EXPECT_DOUBLE_EQ(param(v, "rear_linkage.rod_length"), 0.083);
+  EXPECT_DOUBLE_EQ(param(v, "rear_linkage.rod_length"), v.rear_linkage.rod_length);
+  EXPECT_DOUBLE_EQ(param(v, "fork.offset_z"), v.fork.offset_z);
   EXPECT_EQ(get_parameter(v, "fork.spring").error().code, "unknown_parameter");
 }
 

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs the Debian packages pitlane builds with (when missing), then configures and builds it.
+# Sourced by run.sh and test.sh; safe to run again: it only installs what is missing.
+set -euo pipefail
+
+PITLANE_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+PITLANE_BUILD="${PITLANE_BUILD:-$PITLANE_ROOT/build}"
+
+PACKAGES=(
+  build-essential cmake pkg-config
+  libeigen3-dev coinor-libipopt-dev libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libfmt-dev
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]})); then
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "pitlane: these Debian packages are missing: ${missing[*]}" >&2
+    echo "pitlane: run this script as root, or: apt-get install -y ${missing[*]}" >&2
+    exit 1
+  fi
+  echo "pitlane: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get install -y --no-install-recommends "${missing[@]}" || {
+    apt-get update
+    apt-get install -y --no-install-recommends "${missing[@]}"
+  }
+fi
+
+cmake -S "$PITLANE_ROOT" -B "$PITLANE_BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$PITLANE_BUILD" -j"$(nproc)"
