@@ -490,8 +490,12 @@ TrimStatus classify(const Model& m, const TrimResult& res, bool linkage_closes, 
     return TrimStatus::stoppie;
   }
   const VehicleDescription& d = m.description;
-  const bool front_peak = past_peak(d.front_tire, res[Q::front_load], res[Q::front_slip_ratio], res[Q::front_sideslip], res[Q::front_camber]);
-  const bool rear_peak = past_peak(d.rear_tire, res[Q::rear_load], res[Q::rear_slip_ratio], res[Q::rear_sideslip], res[Q::rear_camber]);
+  // A tyre can only be past its peak with much of its grip used (the peak of each sine is its D),
+  // so the slopes are checked only then.
+  const bool front_peak = res[Q::front_grip_usage] > 0.5 &&
+                          past_peak(d.front_tire, res[Q::front_load], res[Q::front_slip_ratio], res[Q::front_sideslip], res[Q::front_camber]);
+  const bool rear_peak = res[Q::rear_grip_usage] > 0.5 &&
+                         past_peak(d.rear_tire, res[Q::rear_load], res[Q::rear_slip_ratio], res[Q::rear_sideslip], res[Q::rear_camber]);
   if (front_peak || rear_peak) {
     why = std::string("the ") + (front_peak ? "front" : "rear") +
           " tyre is past its peak force: it cannot hold this condition (friction limit)";
@@ -676,7 +680,7 @@ void explain_limit(const Model& m, const Condition& c, const Condition& cl, cons
 // then runs from there); `lin`, when given, carries the Jacobian last computed (the neighbour's)
 // for chord steps and receives this solve's.
 TrimResult solve(const Model& m, const Condition& c, const TrimOptions& opt, const TrimState* warm,
-                 const Condition* warm_condition, Linearisation* lin) {
+                 const Condition* warm_condition, Linearisation* lin, const TrimState* guess) {
   TrimResult res;
   res.condition = c;
   if (auto issues = validate_condition(c); !issues.empty()) {
@@ -686,7 +690,7 @@ TrimResult solve(const Model& m, const Condition& c, const TrimOptions& opt, con
     return res;
   }
   Work work;
-  TrimState x = warm ? *warm : initial_guess(m, c);
+  TrimState x = guess ? *guess : warm ? *warm : initial_guess(m, c);
   if (lin && !warm) lin->valid = false;
   NewtonOutcome nt = newton(m, c, x, opt, lin);
   work.add(nt);
@@ -713,7 +717,13 @@ TrimResult solve(const Model& m, const Condition& c, const TrimOptions& opt, con
   bool lifted = false;
   double lift_lo = 0.0, lift_hi = 1.0;
   TrimState lift_state{};
-  if (nt.converged && wheel_lifted(m, c, x)) {
+  res.state = x;
+  bool filled = false, closes = true;
+  if (nt.converged) {
+    closes = fill_quantities(m, c, res);
+    filled = true;
+  }
+  if (nt.converged && (res[Q::front_load] <= 0.0 || res[Q::rear_load] <= 0.0)) {
     lifted = true;
     if (!straight_start()) lift_lo = -1.0;
     lift_state = start;
@@ -752,8 +762,10 @@ TrimResult solve(const Model& m, const Condition& c, const TrimOptions& opt, con
     }
   }
 
-  res.state = x;
-  const bool closes = fill_quantities(m, c, res);
+  if (!filled || res.state != x) {
+    res.state = x;
+    closes = fill_quantities(m, c, res);
+  }
   std::string why;
   res.status = classify(m, res, closes, why);
   if (lifted && lift_lo >= 0.0 && opt.locate_limits) {
@@ -770,7 +782,7 @@ TrimResult solve(const Model& m, const Condition& c, const TrimOptions& opt, con
 }  // namespace
 
 TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt, const TrimState* warm) {
-  return solve(m, c, opt, warm, nullptr, nullptr);
+  return solve(m, c, opt, warm, nullptr, nullptr, nullptr);
 }
 
 std::vector<double> axis_values(const SweepAxis& a) {
@@ -833,8 +845,19 @@ std::vector<TrimResult> solve_sweep(const Model& m, const Condition& base, const
       const TrimResult* warm = left && left->ok() ? left : above && above->ok() ? above : last_ok ? last_ok : inward;
       // The Jacobian carried over is the last one computed: it serves only the point solved last.
       if (warm != last) lin.valid = false;
+      // With two converged points behind in the row (or the column), start from the secant
+      // through them: the first residual is then second order in the step, the chord steps fewer.
+      TrimState predicted{};
+      const TrimState* guess = nullptr;
+      const TrimResult* behind = nullptr;
+      if (warm && warm == left && j != j0 && inner_col != j0) behind = at(i, j > j0 ? j - 2 : j + 2);
+      else if (warm && warm == above && i != i0 && inner_row != i0) behind = at(i > i0 ? i - 2 : i + 2, j);
+      if (behind && behind->ok() && mode_of(behind->state) == mode_of(warm->state)) {
+        for (int k = 0; k < kUnknowns; ++k) predicted[k] = 2.0 * warm->state[k] - behind->state[k];
+        guess = &predicted;
+      }
       TrimResult& r = out[i * ny + j];
-      r = solve(m, c, opt, warm ? &warm->state : nullptr, warm ? &warm->condition : nullptr, &lin);
+      r = solve(m, c, opt, warm ? &warm->state : nullptr, warm ? &warm->condition : nullptr, &lin, guess);
       done[i * ny + j] = true;
       last = &r;
       if (r.ok()) last_ok = &r;
