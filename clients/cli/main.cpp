@@ -65,6 +65,7 @@ Result<Model> load_model(const std::string& vehicle_path, const std::string& set
     return std::unexpected(e);
   }
   VehicleDescription v = *vehicle;
+  Setup overrides;
   if (!setup_path.empty()) {
     auto st = read_file(setup_path);
     if (!st) return std::unexpected(st.error());
@@ -76,6 +77,7 @@ Result<Model> load_model(const std::string& vehicle_path, const std::string& set
     }
     auto setup = api::setup_from_json(*sdoc);
     if (!setup) return std::unexpected(setup.error());
+    overrides = *setup;
     const std::string ptr = sdoc->contains("values") ? "/values" : "";
     auto applied = api::apply_setup_json(v, *setup, ptr);
     if (!applied) {
@@ -87,8 +89,13 @@ Result<Model> load_model(const std::string& vehicle_path, const std::string& set
   }
   auto model = build_model(v);
   if (!model) {
+    // A value the setup set is the setup's fault: point into the setup file, not the vehicle.
     Error e = model.error();
-    for (auto& i : e.issues) i.path = api::pointer_from_path(i.path);
+    for (auto& i : e.issues) {
+      const bool from_setup = overrides.count(i.path) > 0;
+      i.path = from_setup ? "/values/" + i.path : api::pointer_from_path(i.path);
+    }
+    if (!overrides.empty()) e.message = "with the setup applied, " + e.message;
     return std::unexpected(e);
   }
   return model;

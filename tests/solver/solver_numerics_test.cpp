@@ -115,6 +115,24 @@ TEST(Sweep, ContinuationGivesTheSameTrimsAsColdSolves) {
   }
 }
 
+// Across the friction limit (half the braking on the rear tyre): every row's status, and every
+// converged row's trim, is the one a cold, single trim gives.
+TEST(Sweep, AcrossTheFrictionLimitStatusesMatchColdSolves) {
+  const Model m = model_of(reference_vehicle());
+  const auto rows = solve_sweep(m, condition(40, 0, 0, 0.5), {-9, 6, 1.5}, {0, 8, 0.8});
+  int failed = 0;
+  for (const auto& r : rows) {
+    const TrimResult cold = solve_trim(m, r.condition);
+    EXPECT_EQ(r.status, cold.status) << "ax " << r.condition.ax << " ay " << r.condition.ay << ": " << cold.message;
+    if (!r.ok()) {
+      ++failed;
+      continue;
+    }
+    EXPECT_NEAR(r[Q::front_travel], cold[Q::front_travel], 1e-7);
+  }
+  EXPECT_GT(failed, 5);  // the grid does cross the limit
+}
+
 TEST(Sweep, AxisValuesIncludeBothEnds) {
   EXPECT_EQ(axis_values({-8, 5, 1}).size(), 14u);
   EXPECT_DOUBLE_EQ(axis_values({-8, 5, 1}).back(), 5.0);
