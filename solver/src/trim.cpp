@@ -176,7 +176,6 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
   };
   if (!lin.valid || lin.mode != mode) refresh();
   int stalls = 0;
-  const bool debug = std::getenv("PITLANE_DEBUG") != nullptr;
   for (int it = 0; it < opt.max_iterations; ++it) {
     Vec rv;
     for (int i = 0; i < kUnknowns; ++i) rv[i] = r[i];
@@ -233,10 +232,6 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
       else alpha *= 0.5;
     }
     const double contraction = std::sqrt(ft / f);
-    if (debug) {
-      std::fprintf(stderr, "it %d %s alpha %.3g accepted %d f %.3e contraction %.3g\n", it, fresh ? "newton" : "chord",
-                   alpha, accepted, ft, contraction);
-    }
     if (!fresh && (!accepted || contraction > 0.5)) {
       refresh();  // the old Jacobian no longer serves: take a true Newton step from here
       continue;
