@@ -182,6 +182,15 @@ inline Dual<N> pow(const Dual<N>& a, double p) {
   const double r = std::pow(a.v, p);
   return chain1(r, a, p * std::pow(a.v, p - 1.0));
 }
+template <int N>
+inline Dual<N> pow(const Dual<N>& a, const Dual<N>& p) {
+  const double r = std::pow(a.v, p.v);
+  return chain2(r, a, p.v * std::pow(a.v, p.v - 1.0), p, r * std::log(a.v));
+}
+template <int N>
+inline Dual<N> log(const Dual<N>& a) {
+  return chain1(std::log(a.v), a, 1.0 / a.v);
+}
 
 inline double value(double x) { return x; }
 template <int N>
@@ -197,6 +206,10 @@ using std::atan;
 using std::atan2;
 using std::pow;
 using ad::pow;
+using std::tan;
+using ad::tan;
+using std::exp;
+using ad::exp;
 using std::cos;
 using std::sin;
 using std::sqrt;
@@ -300,9 +313,9 @@ inline Mat3<T> rot_z(const T& a) {
   r.m[1][0] = s; r.m[1][1] = c;
   return r;
 }
-// Rotation by angle a about the constant unit axis u (Rodrigues).
-template <class T>
-inline Mat3<T> rot_axis(const Vec3<double>& u, const T& a) {
+// Rotation by angle a about the unit axis u (Rodrigues).
+template <class U, class T>
+inline Mat3<T> rot_axis(const Vec3<U>& u, const T& a) {
   const T c = cos(a), s = sin(a);
   const T k = T(1.0) - c;
   Mat3<T> r;

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "model_build.hpp"
 #include "suspension.hpp"
 
 namespace pitlane {
@@ -141,68 +142,10 @@ void check_inertia(const Inertia& i, const std::string& path, std::vector<Issue>
                                 " kg m^2)"});
 }
 
-double sprocket_radius(int teeth, double pitch) {
-  return pitch / (2.0 * std::sin(std::numbers::pi / teeth));
-}
-
-void to_matrix(const Inertia& i, double (&m)[3][3]) {
-  m[0][0] = i.ixx; m[0][1] = 0.0;   m[0][2] = -i.ixz;
-  m[1][0] = 0.0;   m[1][1] = i.iyy; m[1][2] = 0.0;
-  m[2][0] = -i.ixz; m[2][1] = 0.0;  m[2][2] = i.izz;
-}
-
-// Sum of bodies about their common centre of mass (parallel axes).
-BodyData combine(const std::vector<BodyData>& bodies) {
-  BodyData out;
-  for (const auto& b : bodies) {
-    out.mass += b.mass;
-    out.cg.x += b.mass * b.cg.x;
-    out.cg.y += b.mass * b.cg.y;
-    out.cg.z += b.mass * b.cg.z;
-  }
-  out.cg.x /= out.mass;
-  out.cg.y /= out.mass;
-  out.cg.z /= out.mass;
-  for (const auto& b : bodies) {
-    const double r[3] = {b.cg.x - out.cg.x, b.cg.y - out.cg.y, b.cg.z - out.cg.z};
-    const double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        out.inertia[i][j] += b.inertia[i][j] + b.mass * ((i == j ? r2 : 0.0) - r[i] * r[j]);
-  }
-  return out;
-}
-
-BodyData body_data(const RigidBody& b) {
-  BodyData out;
-  out.mass = b.mass;
-  out.cg = {b.cg.x, 0.0, b.cg.z};
-  to_matrix(b.inertia, out.inertia);
-  return out;
-}
-
-// Fills the derived constants that do not need the rear geometry.
 Model basic_model(const VehicleDescription& v) {
   Model m;
   m.description = v;
-  m.chassis = combine({body_data(v.frame), body_data(v.rider)});
-  m.front_assembly = body_data(v.front_assembly);
-  m.front_unsprung.mass = v.fork.unsprung_mass;
-  m.front_unsprung.cg = {v.fork.unsprung_cg_normal, 0.0, v.fork.unsprung_cg_along};
-  to_matrix(v.fork.unsprung_inertia, m.front_unsprung.inertia);
-  m.swingarm = body_data(v.swingarm.body);
-  m.total_mass = m.chassis.mass + m.front_assembly.mass + m.front_unsprung.mass + m.swingarm.mass +
-                 v.front_wheel.mass + v.rear_wheel.mass;
-  const double e = v.steering_head.rake;
-  m.head = {v.steering_head.point.x, 0.0, v.steering_head.point.z};
-  m.steer_axis = {-std::sin(e), 0.0, std::cos(e)};
-  m.fork_normal = {std::cos(e), 0.0, std::sin(e)};
-  m.front_radius = v.front_wheel.radius;
-  m.rear_radius = v.rear_wheel.radius;
-  m.front_crown = v.front_tire.crown_radius;
-  m.rear_crown = v.rear_tire.crown_radius;
-  m.sprocket_radius = sprocket_radius(v.transmission.sprocket_teeth, v.transmission.chain_pitch);
-  m.pinion_radius = sprocket_radius(v.transmission.pinion_teeth, v.transmission.chain_pitch);
+  derive(m);
   return m;
 }
 

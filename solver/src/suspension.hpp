@@ -38,26 +38,27 @@ T ramp(const T& x) {
   return x - 0.5 * kRound;
 }
 
-template <class T>
-T spring_force(const Spring& sp, const T& s) {
-  T f = sp.preload + sp.stiffness * s;
+// S is the scalar of the parameters (the spring's data), T that of the travel; T is S or carries it.
+template <class T, class S>
+T spring_force(const SpringT<S>& sp, const T& s) {
+  T f = T(sp.preload) + T(sp.stiffness) * s;
   if (sp.progressive == ProgressiveKind::polynomial) {
     T power = s * s;
-    for (double c : sp.coefficients) {
-      f += c * power;
+    for (const S& c : sp.coefficients) {
+      f += T(c) * power;
       power = power * s;
     }
   } else if (sp.progressive == ProgressiveKind::piecewise) {
-    double previous = sp.stiffness;
-    for (const RateBreak& b : sp.breaks) {
-      const T over = s - b.travel;
-      if (ad::value(over) > 0.0) f += (b.stiffness - previous) * over;
+    S previous = sp.stiffness;
+    for (const RateBreakT<S>& b : sp.breaks) {
+      const T over = s - T(b.travel);
+      if (ad::value(over) > 0.0) f += T(b.stiffness - previous) * over;
       previous = b.stiffness;
     }
   }
   if (sp.air.present) {
-    const double a = sp.air.area, v0 = sp.air.volume;
-    f += (sp.air.pressure + kAtmosphere) * a * la::pow(T(v0) / (v0 - a * s), sp.air.exponent) - kAtmosphere * a;
+    const T a(sp.air.area), v0(sp.air.volume);
+    f += (T(sp.air.pressure) + kAtmosphere) * a * la::pow(v0 / (v0 - a * s), T(sp.air.exponent)) - kAtmosphere * a;
   }
   return f;
 }
@@ -67,12 +68,12 @@ struct Force {
   T spring, stop;
 };
 
-template <class T>
-Force<T> element_force(const Spring& sp, const BumpStops& st, double stroke, const T& s) {
-  T stop = T(-st.top_out_stiffness) * ramp(T(-1.0) * s);
-  const T pen = s - (stroke - st.bottoming_clearance);
-  if (ad::value(pen) > 0.0) stop += (st.bottoming_stiffness / st.bottoming_clearance) * pen * pen;
-  stop += kMetalStiffness * ramp(s - stroke);
+template <class T, class S>
+Force<T> element_force(const SpringT<S>& sp, const BumpStopsT<S>& st, const S& stroke, const T& s) {
+  T stop = T(S(-1.0) * st.top_out_stiffness) * ramp(T(-1.0) * s);
+  const T pen = s - T(stroke - st.bottoming_clearance);
+  if (ad::value(pen) > 0.0) stop += T(st.bottoming_stiffness / st.bottoming_clearance) * pen * pen;
+  stop += kMetalStiffness * ramp(s - T(stroke));
   return {spring_force(sp, s), stop};
 }
 
@@ -91,7 +92,7 @@ inline T cross2(const T& ax, const T& az, const T& bx, const T& bz) {
 // Intersection of the circle about (kx, kz) of radius r1 with the circle about (px, pz) of radius r2,
 // on the side `branch` (+1 or -1) of the line from the first centre to the second.
 template <class T>
-bool circle_intersection(const T& kx, const T& kz, double r1, const T& px, const T& pz, double r2, double branch,
+bool circle_intersection(const T& kx, const T& kz, const T& r1, const T& px, const T& pz, const T& r2, double branch,
                          T& qx, T& qz) {
   const T dx = px - kx, dz = pz - kz;
   const T dist = la::sqrt(dx * dx + dz * dz);
@@ -109,30 +110,30 @@ bool circle_intersection(const T& kx, const T& kz, double r1, const T& px, const
   return ok;
 }
 
-template <class T>
-RearGeometry<T> rear_geometry(const Model& m, const T& th) {
-  const Shock& sh = m.description.shock;
-  const double arm = m.description.swingarm.length;
+template <class T, class S>
+RearGeometry<T> rear_geometry(const ModelT<S>& m, const T& th) {
+  const ShockT<S>& sh = m.description.shock;
+  const T arm(m.description.swingarm.length);
   const T c = la::cos(th), s = la::sin(th);
   // Swingarm point (local x, z) to frame coordinates: rot_y(theta).
-  auto sa = [&](const Point2& p, T& x, T& z) {
-    x = c * p.x + s * p.z;
-    z = T(-1.0) * s * p.x + c * p.z;
+  auto sa = [&](const Point2T<S>& p, T& x, T& z) {
+    x = c * T(p.x) + s * T(p.z);
+    z = T(-1.0) * s * T(p.x) + c * T(p.z);
   };
   RearGeometry<T> g;
   if (sh.mount == ShockMount::curve) {
-    const T w = arm * (s - std::sin(m.swingarm_angle_extended));
+    const T w = arm * (s - T(la::sin(m.swingarm_angle_extended)));
     T len(0.0), dlen(0.0), power(1.0);
     for (size_t i = 0; i < sh.curve.size(); ++i) {
-      len += sh.curve[i] * power;
-      if (i + 1 < sh.curve.size()) dlen += (static_cast<double>(i + 1) * sh.curve[i + 1]) * power;
+      len += T(sh.curve[i]) * power;
+      if (i + 1 < sh.curve.size()) dlen += (static_cast<double>(i + 1) * T(sh.curve[i + 1])) * power;
       power = power * w;
     }
     g.shock_length = len;
     g.dlength_dangle = dlen * arm * c;
     return g;
   }
-  const double axf = sh.frame_mount.x, azf = sh.frame_mount.z;
+  const T axf(sh.frame_mount.x), azf(sh.frame_mount.z);
   if (sh.mount == ShockMount::direct) {
     T bx, bz;
     sa(sh.swingarm_mount, bx, bz);
@@ -141,8 +142,8 @@ RearGeometry<T> rear_geometry(const Model& m, const T& th) {
     g.dlength_dangle = (lx * bz - lz * bx) / g.shock_length;
     return g;
   }
-  const RearLinkage& lk = m.description.rear_linkage;
-  const double r1 = m.rocker_rod_radius, r2 = lk.rod_length;
+  const RearLinkageT<S>& lk = m.description.rear_linkage;
+  const T r1(m.rocker_rod_radius), r2(lk.rod_length);
   T kx, kz, q0x, q0z, s0x, s0z, px, pz;
   if (lk.rocker_on == RockerBody::frame) {
     kx = T(lk.rocker_pivot.x); kz = T(lk.rocker_pivot.z);

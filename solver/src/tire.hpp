@@ -28,8 +28,7 @@ namespace pitlane::tire {
 using la::atan;
 using la::cos;
 using la::sin;
-using std::exp;
-using ad::exp;
+using la::exp;
 
 template <class T>
 struct Forces {
@@ -47,8 +46,9 @@ inline T sgn(const T& x) {
   return T(ad::value(x) >= 0.0 ? 1.0 : -1.0);
 }
 
-template <class T>
-Forces<T> magic_formula(const MagicFormula& p, const T& load, const T& kappa, const T& alpha, const T& gamma) {
+// M is a MagicFormulaT of the parameters' scalar (double, or the same dual type as T).
+template <class T, class M>
+Forces<T> magic_formula(const M& p, const T& load, const T& kappa, const T& alpha, const T& gamma) {
   if (load < kMinLoad) {
     Forces<T> f = magic_formula(p, T(kMinLoad), kappa, alpha, gamma);
     const T k = load / kMinLoad;

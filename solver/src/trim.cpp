@@ -88,7 +88,7 @@ Vec unknown_scales(const Model& m) {
 double mode_of(const TrimState& x) { return x[u_effort] >= 0.0 ? 1.0 : -1.0; }
 
 void residual_double(const Model& m, const Condition& c, const TrimState& x, std::array<double, kUnknowns>& r,
-                     eq::Outputs* out = nullptr, double mode = 0.0) {
+                     eq::Outputs<double>* out = nullptr, double mode = 0.0) {
   eq::equilibrium<double>(m, c, x, r, out, mode != 0.0 ? mode : mode_of(x));
 }
 
@@ -329,7 +329,7 @@ TrimState initial_guess(const Model& m, const Condition& c) {
   const double kf = d.front_tire.radial_stiffness, kr = d.rear_tire.radial_stiffness;
   {
     const double e = 1e-6;
-    eq::Outputs o0, oh, op;
+    eq::Outputs<double> o0, oh, op;
     std::array<double, kUnknowns> r{};
     TrimState xh = x, xp = x;
     xh[u_pivot_height] += e;
@@ -374,54 +374,11 @@ bool past_peak(const Tire& t, double load, double kappa, double alpha, double ga
 // residual. Returns whether the rear linkage closes there.
 bool fill_quantities(const Model& m, const Condition& c, TrimResult& res) {
   std::array<double, kUnknowns> r{};
-  eq::Outputs o;
+  eq::Outputs<double> o;
   residual_double(m, c, res.state, r, &o);
   res.residual = max_abs(r);
   const TrimState& x = res.state;
-  auto set = [&](Q q, double v) { res.quantities[static_cast<int>(q)] = v; };
-  const double wb = la::norm(o.front_contact - o.rear_contact);
-  set(Q::wheelbase, wb);
-  set(Q::caster, o.caster);
-  set(Q::normal_trail, o.normal_trail);
-  set(Q::trail, o.trail);
-  set(Q::squat_angle, o.squat_angle);
-  const double transfer = std::atan(o.cog.z / wb);
-  set(Q::transfer_angle, transfer);
-  set(Q::anti_squat_ratio, std::tan(o.squat_angle) / std::tan(transfer));
-  set(Q::cog_height, o.cog.z);
-  set(Q::pitch, x[u_pitch]);
-  set(Q::roll, x[u_roll]);
-  set(Q::steer, x[u_steer]);
-  set(Q::yaw, x[u_yaw]);
-  set(Q::front_travel, x[u_fork_travel]);
-  set(Q::rear_shock_travel, o.shock_travel);
-  set(Q::rear_wheel_travel, o.wheel_travel);
-  set(Q::swingarm_angle, -x[u_swingarm_angle]);
-  set(Q::front_load, o.front_load);
-  set(Q::rear_load, o.rear_load);
-  set(Q::front_longitudinal_force, o.front_fx);
-  set(Q::rear_longitudinal_force, o.rear_fx);
-  set(Q::front_lateral_force, o.front_fy);
-  set(Q::rear_lateral_force, o.rear_fy);
-  set(Q::front_camber, o.front_camber);
-  set(Q::rear_camber, o.rear_camber);
-  set(Q::front_sideslip, o.front_sideslip);
-  set(Q::rear_sideslip, o.rear_sideslip);
-  set(Q::front_slip_ratio, x[u_front_slip]);
-  set(Q::rear_slip_ratio, x[u_rear_slip]);
-  set(Q::front_spring_force, o.front_spring);
-  set(Q::rear_spring_force, o.rear_spring);
-  set(Q::front_stop_force, o.front_stop);
-  set(Q::rear_stop_force, o.rear_stop);
-  set(Q::chain_tension, o.chain_upper);
-  set(Q::chain_tension_lower, o.chain_lower);
-  set(Q::steering_torque, x[u_steer_torque]);
-  set(Q::drive_torque, o.drive_torque);
-  set(Q::front_brake_torque, o.front_brake);
-  set(Q::rear_brake_torque, o.rear_brake);
-  set(Q::front_grip_usage, std::hypot(o.front_fx / o.front_dx, o.front_fy / o.front_dy));
-  set(Q::rear_grip_usage, std::hypot(o.rear_fx / o.rear_dx, o.rear_fy / o.rear_dy));
-  set(Q::pivot_height, x[u_pivot_height]);
+  res.quantities = eq::quantities_of(o, x);
 
   auto pt = [](const la::Vec3<double>& v) { return TrimPoints::P{v.x, v.y, v.z}; };
   res.points.front_contact = pt(o.front_contact);
@@ -555,7 +512,7 @@ namespace {
 
 bool wheel_lifted(const Model& m, const Condition& c, const TrimState& x) {
   std::array<double, kUnknowns> r{};
-  eq::Outputs o;
+  eq::Outputs<double> o;
   residual_double(m, c, x, r, &o);
   return o.front_load <= 0.0 || o.rear_load <= 0.0;
 }

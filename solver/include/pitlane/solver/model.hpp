@@ -12,45 +12,52 @@
 
 namespace pitlane {
 
-struct Vec3d {
-  double x = 0.0, y = 0.0, z = 0.0;
+template <class S>
+struct Vec3T {
+  S x = 0.0, y = 0.0, z = 0.0;
 };
+using Vec3d = Vec3T<double>;
 
 // Rigid-body data in the body's own axes, ready for the kinematic model.
-struct BodyData {
-  double mass = 0.0;
-  Vec3d cg;                 // in the axes of the body it is given in (see Model)
-  double inertia[3][3]{};   // about the cg
+template <class S>
+struct BodyDataT {
+  S mass = 0.0;
+  Vec3T<S> cg;            // in the axes of the body it is given in (see Model)
+  S inertia[3][3]{};      // about the cg
 };
+using BodyData = BodyDataT<double>;
 
-// Everything the equilibrium needs, in SI, computed once from the description.
-struct Model {
-  VehicleDescription description;
+// Everything the equilibrium needs, in SI, computed once from the description. Templated on the
+// scalar of the parameters: double for trims, dual numbers for exact sensitivities to parameters.
+template <class S>
+struct ModelT {
+  VehicleDescriptionT<S> description;
 
-  double total_mass = 0.0;
-  BodyData chassis;         // frame + rider, frame coordinates
-  BodyData front_assembly;  // frame coordinates at zero steer
-  BodyData front_unsprung;  // cg relative to the axle in fork axes (normal, lateral, along)
-  BodyData swingarm;        // swingarm axes
+  S total_mass = 0.0;
+  BodyDataT<S> chassis;         // frame + rider, frame coordinates
+  BodyDataT<S> front_assembly;  // frame coordinates at zero steer
+  BodyDataT<S> front_unsprung;  // cg relative to the axle in fork axes (normal, lateral, along)
+  BodyDataT<S> swingarm;        // swingarm axes
 
-  Vec3d head;               // steering-head point, frame coordinates
-  Vec3d steer_axis;         // unit, upward along the steering axis
-  Vec3d fork_normal;        // unit, perpendicular to the axis, forward
+  Vec3T<S> head;               // steering-head point, frame coordinates
+  Vec3T<S> steer_axis;         // unit, upward along the steering axis
+  Vec3T<S> fork_normal;        // unit, perpendicular to the axis, forward
 
-  double front_radius = 0.0, rear_radius = 0.0;
-  double front_crown = 0.0, rear_crown = 0.0;
+  S front_radius = 0.0, rear_radius = 0.0;
+  S front_crown = 0.0, rear_crown = 0.0;
 
-  double sprocket_radius = 0.0, pinion_radius = 0.0;
+  S sprocket_radius = 0.0, pinion_radius = 0.0;
 
   // Swingarm angle (rad, rotation about the frame's y, > 0 raises the axle) at full extension, and
   // for a linkage the branch of the rocker's circle intersection that the given geometry is on.
-  double swingarm_angle_extended = 0.0;
+  S swingarm_angle_extended = 0.0;
   double linkage_branch = 1.0;
-  double rocker_rod_radius = 0.0;  // |rod point - rocker pivot|
-  double shock_length_extended = 0.0;
+  S rocker_rod_radius = 0.0;  // |rod point - rocker pivot|
+  S shock_length_extended = 0.0;
 
   double gravity = 9.80665;
 };
+using Model = ModelT<double>;
 
 // Checks every value of the description; every problem is reported, not the first only.
 std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle);

@@ -8,163 +8,199 @@
 namespace pitlane {
 
 // A point in the plane of symmetry of the body it belongs to: x forward, z up (m).
-struct Point2 {
-  double x = 0.0;
-  double z = 0.0;
+template <class S>
+struct Point2T {
+  S x = 0.0;
+  S z = 0.0;
 };
+using Point2 = Point2T<double>;
 
 // Inertia about the body's centre of mass in its own axes (kg m^2); ixz is the product of inertia
 // with the sign convention I = [[ixx, 0, -ixz], [0, iyy, 0], [-ixz, 0, izz]].
-struct Inertia {
-  double ixx = 0.0;
-  double iyy = 0.0;
-  double izz = 0.0;
-  double ixz = 0.0;
+template <class S>
+struct InertiaT {
+  S ixx = 0.0;
+  S iyy = 0.0;
+  S izz = 0.0;
+  S ixz = 0.0;
 };
+using Inertia = InertiaT<double>;
 
-struct RigidBody {
-  double mass = 0.0;
-  Point2 cg;
-  Inertia inertia;
+template <class S>
+struct RigidBodyT {
+  S mass = 0.0;
+  Point2T<S> cg;
+  InertiaT<S> inertia;
 };
+using RigidBody = RigidBodyT<double>;
 
 enum class ProgressiveKind { none, polynomial, piecewise };
 
 // A rate change of a piecewise-linear spring: from `travel` on, the rate is `stiffness`.
-struct RateBreak {
-  double travel = 0.0;
-  double stiffness = 0.0;
+template <class S>
+struct RateBreakT {
+  S travel = 0.0;
+  S stiffness = 0.0;
 };
+using RateBreak = RateBreakT<double>;
 
-struct AirSpring {
+template <class S>
+struct AirSpringT {
   bool present = false;
-  double pressure = 0.0;  // gauge pressure at full extension, Pa
-  double area = 0.0;      // piston area, m^2
-  double volume = 0.0;    // gas volume at full extension, m^3
-  double exponent = 1.0;  // polytropic exponent (1 isothermal .. 1.4 adiabatic)
+  S pressure = 0.0;  // gauge pressure at full extension, Pa
+  S area = 0.0;      // piston area, m^2
+  S volume = 0.0;    // gas volume at full extension, m^3
+  S exponent = 1.0;  // polytropic exponent (1 isothermal .. 1.4 adiabatic)
 };
+using AirSpring = AirSpringT<double>;
 
 // Force of a suspension spring as a function of its compression s >= 0 (from full extension):
 // F = preload + stiffness*s + progressive(s) + air(s).
-struct Spring {
-  double stiffness = 0.0;  // N/m
-  double preload = 0.0;    // N, compressive
+template <class S>
+struct SpringT {
+  S stiffness = 0.0;  // N/m
+  S preload = 0.0;    // N, compressive
   ProgressiveKind progressive = ProgressiveKind::none;
-  std::vector<double> coefficients;  // polynomial: c2, c3, ... in N/m^2, N/m^3, ...
-  std::vector<RateBreak> breaks;     // piecewise: rate changes, travels increasing
-  AirSpring air;
+  std::vector<S> coefficients;  // polynomial: c2, c3, ... in N/m^2, N/m^3, ...
+  std::vector<RateBreakT<S>> breaks;     // piecewise: rate changes, travels increasing
+  AirSpringT<S> air;
 };
+using Spring = SpringT<double>;
 
-struct BumpStops {
-  double top_out_stiffness = 0.0;     // N/m, resists extension beyond full extension
-  double bottoming_clearance = 0.0;   // m of travel before the end of stroke where it engages
-  double bottoming_stiffness = 0.0;   // N/m, at one clearance of penetration (force grows as pen^2)
+template <class S>
+struct BumpStopsT {
+  S top_out_stiffness = 0.0;     // N/m, resists extension beyond full extension
+  S bottoming_clearance = 0.0;   // m of travel before the end of stroke where it engages
+  S bottoming_stiffness = 0.0;   // N/m, at one clearance of penetration (force grows as pen^2)
 };
+using BumpStops = BumpStopsT<double>;
 
-struct Damper {
-  double compression = 0.0;  // N s/m
-  double rebound = 0.0;      // N s/m
+template <class S>
+struct DamperT {
+  S compression = 0.0;  // N s/m
+  S rebound = 0.0;      // N s/m
 };
+using Damper = DamperT<double>;
 
-struct SteeringHead {
-  Point2 point;       // a point of the steering axis, frame coordinates
-  double rake = 0.0;  // angle of the axis from the frame's z, leaning back, rad
+template <class S>
+struct SteeringHeadT {
+  Point2T<S> point;       // a point of the steering axis, frame coordinates
+  S rake = 0.0;  // angle of the axis from the frame's z, leaning back, rad
 };
+using SteeringHead = SteeringHeadT<double>;
 
-struct Fork {
-  double offset_x = 0.0;  // perpendicular distance of the legs' axis ahead of the steering axis, m
-  double offset_z = 0.0;  // axle below the steering-head point along the axis at full extension, m
-  double stroke = 0.0;    // m
-  Spring spring;          // both legs together
-  BumpStops stops;
-  Damper damper;
-  // Fork sliders, axle, caliper: cg relative to the axle, `along` up the legs, `normal` forward
+template <class S>
+struct ForkT {
+  S offset_x = 0.0;  // perpendicular distance of the legs' axis ahead of the steering axis, m
+  S offset_z = 0.0;  // axle below the steering-head point along the axis at full extension, m
+  S stroke = 0.0;    // m
+  SpringT<S> spring;          // both legs together
+  BumpStopsT<S> stops;
+  DamperT<S> damper;
+  // ForkT<S> sliders, axle, caliper: cg relative to the axle, `along` up the legs, `normal` forward
   // and perpendicular to them; inertia in the fork's axes.
-  double unsprung_mass = 0.0;
-  double unsprung_cg_along = 0.0;
-  double unsprung_cg_normal = 0.0;
-  Inertia unsprung_inertia;
+  S unsprung_mass = 0.0;
+  S unsprung_cg_along = 0.0;
+  S unsprung_cg_normal = 0.0;
+  InertiaT<S> unsprung_inertia;
 };
+using Fork = ForkT<double>;
 
 // The swingarm's own axes: origin at the pivot, parallel to the frame's when the pivot-axle line is
 // horizontal; the axle is at (-length, 0).
-struct Swingarm {
-  double length = 0.0;
-  RigidBody body;  // cg in swingarm axes
+template <class S>
+struct SwingarmT {
+  S length = 0.0;
+  RigidBodyT<S> body;  // cg in swingarm axes
 };
+using Swingarm = SwingarmT<double>;
 
 enum class ShockMount { direct, linkage, curve };
 
-struct Shock {
+template <class S>
+struct ShockT {
   ShockMount mount = ShockMount::direct;
-  double stroke = 0.0;
-  double length = 0.0;  // eye-to-eye at full extension (direct, linkage), m
-  Spring spring;
-  BumpStops stops;
-  Damper damper;
-  Point2 frame_mount;     // upper eye, frame coordinates (direct, linkage)
-  Point2 swingarm_mount;  // lower eye, swingarm axes (direct)
+  S stroke = 0.0;
+  S length = 0.0;  // eye-to-eye at full extension (direct, linkage), m
+  SpringT<S> spring;
+  BumpStopsT<S> stops;
+  DamperT<S> damper;
+  Point2T<S> frame_mount;     // upper eye, frame coordinates (direct, linkage)
+  Point2T<S> swingarm_mount;  // lower eye, swingarm axes (direct)
   // curve: shock length = sum c_i * w^i, w the rear wheel travel; c0 is the extended length.
-  std::vector<double> curve;
-  double curve_axle_z = 0.0;  // rear axle z in frame coordinates at full extension (curve)
+  std::vector<S> curve;
+  S curve_axle_z = 0.0;  // rear axle z in frame coordinates at full extension (curve)
 };
+using Shock = ShockT<double>;
 
 enum class RockerBody { frame, swingarm };
 
 // Rocker and rod: the rocker pivots on `rocker_on`; the rod joins the rocker to the other body; the
 // shock's lower eye is on the rocker. Rocker points in the axes of the body it pivots on, in any one
 // position of the rocker; rod mount in the axes of the other body.
-struct RearLinkage {
+template <class S>
+struct RearLinkageT {
   RockerBody rocker_on = RockerBody::frame;
-  Point2 rocker_pivot;
-  Point2 rocker_shock_point;
-  Point2 rocker_rod_point;
-  Point2 rod_mount;
-  double rod_length = 0.0;
+  Point2T<S> rocker_pivot;
+  Point2T<S> rocker_shock_point;
+  Point2T<S> rocker_rod_point;
+  Point2T<S> rod_mount;
+  S rod_length = 0.0;
 };
+using RearLinkage = RearLinkageT<double>;
 
-struct Wheel {
-  double radius = 0.0;  // to the crown of the tyre, unloaded
-  double mass = 0.0;
-  double spin_inertia = 0.0;
-  double diametral_inertia = 0.0;
+template <class S>
+struct WheelT {
+  S radius = 0.0;  // to the crown of the tyre, unloaded
+  S mass = 0.0;
+  S spin_inertia = 0.0;
+  S diametral_inertia = 0.0;
 };
+using Wheel = WheelT<double>;
 
 // Motorcycle magic formula (Pacejka 2002 / Evangelou), no shifts. See tire.hpp for the equations.
-struct MagicFormula {
-  double fz0 = 0.0;
-  double pcx1 = 0.0, pdx1 = 0.0, pdx2 = 0.0;
-  double pex1 = 0.0, pex2 = 0.0, pex3 = 0.0, pex4 = 0.0;
-  double pkx1 = 0.0, pkx2 = 0.0, pkx3 = 0.0;
-  double pcy1 = 0.0, pdy1 = 0.0;
-  double pey1 = 0.0, pey2 = 0.0, pey4 = 0.0;
-  double pky1 = 0.0, pky2 = 0.0, pky3 = 0.0, pky4 = 0.0, pky5 = 0.0;
-  double pcy2 = 0.0, pky6 = 0.0, pky7 = 0.0, pey5 = 0.0;
-  double rbx1 = 0.0, rbx2 = 0.0, rcx1 = 0.0;
-  double rby1 = 0.0, rby2 = 0.0, rby3 = 0.0, rcy1 = 0.0;
+template <class S>
+struct MagicFormulaT {
+  S fz0 = 0.0;
+  S pcx1 = 0.0, pdx1 = 0.0, pdx2 = 0.0;
+  S pex1 = 0.0, pex2 = 0.0, pex3 = 0.0, pex4 = 0.0;
+  S pkx1 = 0.0, pkx2 = 0.0, pkx3 = 0.0;
+  S pcy1 = 0.0, pdy1 = 0.0;
+  S pey1 = 0.0, pey2 = 0.0, pey4 = 0.0;
+  S pky1 = 0.0, pky2 = 0.0, pky3 = 0.0, pky4 = 0.0, pky5 = 0.0;
+  S pcy2 = 0.0, pky6 = 0.0, pky7 = 0.0, pey5 = 0.0;
+  S rbx1 = 0.0, rbx2 = 0.0, rcx1 = 0.0;
+  S rby1 = 0.0, rby2 = 0.0, rby3 = 0.0, rcy1 = 0.0;
 };
+using MagicFormula = MagicFormulaT<double>;
 
-struct Tire {
-  double crown_radius = 0.0;        // radius of the tyre's cross-section at the crown, m
-  double radial_stiffness = 0.0;    // N/m
-  double rolling_resistance = 0.0;  // coefficient: resisting force / load
-  MagicFormula mf;
+template <class S>
+struct TireT {
+  S crown_radius = 0.0;        // radius of the tyre's cross-section at the crown, m
+  S radial_stiffness = 0.0;    // N/m
+  S rolling_resistance = 0.0;  // coefficient: resisting force / load
+  MagicFormulaT<S> mf;
 };
+using Tire = TireT<double>;
 
-struct Transmission {
-  double pinion_x = 0.0;  // pinion centre, frame coordinates, m
-  double pinion_z = 0.0;
+template <class S>
+struct TransmissionT {
+  S pinion_x = 0.0;  // pinion centre, frame coordinates, m
+  S pinion_z = 0.0;
   int pinion_teeth = 0;
   int sprocket_teeth = 0;
-  double chain_pitch = 0.0;  // m (520 chain: 0.015875)
+  S chain_pitch = 0.0;  // m (520 chain: 0.015875)
 };
+using Transmission = TransmissionT<double>;
 
-struct Aero {
-  double cda = 0.0;  // drag area, m^2
-  double cla = 0.0;  // lift area, m^2, lift positive upward
-  Point2 center;     // centre of pressure, frame coordinates
-  double air_density = 1.2;
+template <class S>
+struct AeroT {
+  S cda = 0.0;  // drag area, m^2
+  S cla = 0.0;  // lift area, m^2, lift positive upward
+  Point2T<S> center;     // centre of pressure, frame coordinates
+  S air_density = 1.2;
 };
+using Aero = AeroT<double>;
 
 struct Adjustable {
   std::string path;
@@ -175,24 +211,26 @@ struct Adjustable {
   std::string label;
 };
 
-struct VehicleDescription {
+template <class S>
+struct VehicleDescriptionT {
   int schema_version = 1;
   std::string name;
-  RigidBody frame;  // chassis, engine, tank: cg in frame coordinates
-  RigidBody rider;  // rigidly attached to the frame
-  SteeringHead steering_head;
-  RigidBody front_assembly;  // handlebars, clamps, sprung fork: cg in frame coordinates at zero steer
-  Fork fork;
-  Swingarm swingarm;
-  Shock shock;
+  RigidBodyT<S> frame;  // chassis, engine, tank: cg in frame coordinates
+  RigidBodyT<S> rider;  // rigidly attached to the frame
+  SteeringHeadT<S> steering_head;
+  RigidBodyT<S> front_assembly;  // handlebars, clamps, sprung fork: cg in frame coordinates at zero steer
+  ForkT<S> fork;
+  SwingarmT<S> swingarm;
+  ShockT<S> shock;
   bool has_rear_linkage = false;
-  RearLinkage rear_linkage;
-  Wheel front_wheel, rear_wheel;
-  Tire front_tire, rear_tire;
-  Transmission transmission;
-  Aero aero;
+  RearLinkageT<S> rear_linkage;
+  WheelT<S> front_wheel, rear_wheel;
+  TireT<S> front_tire, rear_tire;
+  TransmissionT<S> transmission;
+  AeroT<S> aero;
   std::vector<Adjustable> adjustables;
 };
+using VehicleDescription = VehicleDescriptionT<double>;
 
 // What a numeric field must satisfy; checked by validate_vehicle, described by the OpenAPI writer.
 enum class Check { any, positive, non_negative, unit_interval, angle };
@@ -211,16 +249,16 @@ const char* unit_symbol(Unit unit);
 // `fn` is called with no argument and visits the section's fields.
 namespace schema {
 
-template <class V>
-void point(V& v, const char* name, Point2& p) {
+template <class V, class P>
+void point(V& v, const char* name, P& p) {
   v.section(name, [&] {
     v.number("x", p.x, Unit::m, Check::any);
     v.number("z", p.z, Unit::m, Check::any);
   });
 }
 
-template <class V>
-void inertia(V& v, const char* name, Inertia& i) {
+template <class V, class I>
+void inertia(V& v, const char* name, I& i) {
   v.section(name, [&] {
     v.number("ixx", i.ixx, Unit::kg_m2, Check::positive);
     v.number("iyy", i.iyy, Unit::kg_m2, Check::positive);
@@ -229,8 +267,8 @@ void inertia(V& v, const char* name, Inertia& i) {
   });
 }
 
-template <class V>
-void body(V& v, const char* name, RigidBody& b) {
+template <class V, class B>
+void body(V& v, const char* name, B& b) {
   v.section(name, [&] {
     v.number("mass", b.mass, Unit::kg, Check::positive);
     point(v, "cg", b.cg);
@@ -238,8 +276,8 @@ void body(V& v, const char* name, RigidBody& b) {
   });
 }
 
-template <class V>
-void spring(V& v, Spring& s) {
+template <class V, class Sp>
+void spring(V& v, Sp& s) {
   v.section("spring", [&] {
     v.number("stiffness", s.stiffness, Unit::n_per_m, Check::positive);
     v.number("preload", s.preload, Unit::n, Check::non_negative);
@@ -263,8 +301,8 @@ void spring(V& v, Spring& s) {
   });
 }
 
-template <class V>
-void stops(V& v, BumpStops& b) {
+template <class V, class B>
+void stops(V& v, B& b) {
   v.section("bump_stops", [&] {
     v.number("top_out_stiffness", b.top_out_stiffness, Unit::n_per_m, Check::positive);
     v.number("bottoming_clearance", b.bottoming_clearance, Unit::m, Check::positive);
@@ -272,16 +310,16 @@ void stops(V& v, BumpStops& b) {
   });
 }
 
-template <class V>
-void damper(V& v, Damper& d) {
+template <class V, class D>
+void damper(V& v, D& d) {
   v.section("damper", [&] {
     v.number("compression", d.compression, Unit::n_s_per_m, Check::non_negative);
     v.number("rebound", d.rebound, Unit::n_s_per_m, Check::non_negative);
   });
 }
 
-template <class V>
-void wheel(V& v, const char* name, Wheel& w) {
+template <class V, class W>
+void wheel(V& v, const char* name, W& w) {
   v.section(name, [&] {
     v.number("radius", w.radius, Unit::m, Check::positive);
     v.number("mass", w.mass, Unit::kg, Check::positive);
@@ -290,8 +328,8 @@ void wheel(V& v, const char* name, Wheel& w) {
   });
 }
 
-template <class V>
-void magic_formula(V& v, MagicFormula& m) {
+template <class V, class M>
+void magic_formula(V& v, M& m) {
   v.section("magic_formula", [&] {
     v.number("fz0", m.fz0, Unit::n, Check::positive);
     v.number("pcx1", m.pcx1, Unit::none, Check::positive);
@@ -328,8 +366,8 @@ void magic_formula(V& v, MagicFormula& m) {
   });
 }
 
-template <class V>
-void tire(V& v, const char* name, Tire& t) {
+template <class V, class T>
+void tire(V& v, const char* name, T& t) {
   v.section(name, [&] {
     v.number("crown_radius", t.crown_radius, Unit::m, Check::non_negative);
     v.number("radial_stiffness", t.radial_stiffness, Unit::n_per_m, Check::positive);
@@ -340,8 +378,8 @@ void tire(V& v, const char* name, Tire& t) {
 
 }  // namespace schema
 
-template <class V>
-void visit_vehicle(V& v, VehicleDescription& d) {
+template <class V, class D>
+void visit_vehicle(V& v, D& d) {
   using namespace schema;
   v.integer("schema_version", d.schema_version, Check::positive);
   v.text("name", d.name);

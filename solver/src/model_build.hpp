@@ -1,0 +1,92 @@
+// The derived constants of a model from its description, templated on the parameters' scalar so a
+// model of dual numbers carries exact derivatives with respect to chosen parameters.
+#pragma once
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "dual.hpp"
+#include "pitlane/solver/model.hpp"
+
+namespace pitlane {
+
+template <class S>
+S sprocket_radius(int teeth, const S& pitch) {
+  return pitch / (2.0 * std::sin(std::numbers::pi / teeth));
+}
+
+template <class S>
+void to_matrix(const InertiaT<S>& i, S (&m)[3][3]) {
+  m[0][0] = i.ixx;         m[0][1] = S(0.0);  m[0][2] = S(-1.0) * i.ixz;
+  m[1][0] = S(0.0);        m[1][1] = i.iyy;   m[1][2] = S(0.0);
+  m[2][0] = S(-1.0) * i.ixz; m[2][1] = S(0.0); m[2][2] = i.izz;
+}
+
+template <class S>
+BodyDataT<S> body_data(const RigidBodyT<S>& b) {
+  BodyDataT<S> out;
+  out.mass = b.mass;
+  out.cg = {b.cg.x, S(0.0), b.cg.z};
+  to_matrix(b.inertia, out.inertia);
+  return out;
+}
+
+// Sum of bodies about their common centre of mass (parallel axes).
+template <class S>
+BodyDataT<S> combine(const std::vector<BodyDataT<S>>& bodies) {
+  BodyDataT<S> out;
+  for (const auto& b : bodies) {
+    out.mass += b.mass;
+    out.cg.x += b.mass * b.cg.x;
+    out.cg.y += b.mass * b.cg.y;
+    out.cg.z += b.mass * b.cg.z;
+  }
+  out.cg.x = out.cg.x / out.mass;
+  out.cg.y = out.cg.y / out.mass;
+  out.cg.z = out.cg.z / out.mass;
+  for (const auto& b : bodies) {
+    const S r[3] = {b.cg.x - out.cg.x, b.cg.y - out.cg.y, b.cg.z - out.cg.z};
+    const S r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        out.inertia[i][j] += b.inertia[i][j] + b.mass * ((i == j ? r2 : S(0.0)) - r[i] * r[j]);
+  }
+  return out;
+}
+
+// Everything derived from the description but the rear geometry's full-extension angle.
+template <class S>
+void derive(ModelT<S>& m) {
+  using la::cos;
+  using la::sin;
+  const VehicleDescriptionT<S>& v = m.description;
+  m.chassis = combine<S>({body_data(v.frame), body_data(v.rider)});
+  m.front_assembly = body_data(v.front_assembly);
+  m.front_unsprung = BodyDataT<S>{};
+  m.front_unsprung.mass = v.fork.unsprung_mass;
+  m.front_unsprung.cg = {v.fork.unsprung_cg_normal, S(0.0), v.fork.unsprung_cg_along};
+  to_matrix(v.fork.unsprung_inertia, m.front_unsprung.inertia);
+  m.swingarm = body_data(v.swingarm.body);
+  m.total_mass = m.chassis.mass + m.front_assembly.mass + m.front_unsprung.mass + m.swingarm.mass +
+                 v.front_wheel.mass + v.rear_wheel.mass;
+  const S e = v.steering_head.rake;
+  m.head = {v.steering_head.point.x, S(0.0), v.steering_head.point.z};
+  m.steer_axis = {S(-1.0) * sin(e), S(0.0), cos(e)};
+  m.fork_normal = {cos(e), S(0.0), sin(e)};
+  m.front_radius = v.front_wheel.radius;
+  m.rear_radius = v.rear_wheel.radius;
+  m.front_crown = v.front_tire.crown_radius;
+  m.rear_crown = v.rear_tire.crown_radius;
+  m.sprocket_radius = sprocket_radius(v.transmission.sprocket_teeth, v.transmission.chain_pitch);
+  m.pinion_radius = sprocket_radius(v.transmission.pinion_teeth, v.transmission.chain_pitch);
+  if (v.shock.mount == ShockMount::linkage) {
+    const RearLinkageT<S>& lk = v.rear_linkage;
+    const S dx = lk.rocker_rod_point.x - lk.rocker_pivot.x, dz = lk.rocker_rod_point.z - lk.rocker_pivot.z;
+    m.rocker_rod_radius = la::sqrt(dx * dx + dz * dz);
+  }
+  m.shock_length_extended = v.shock.mount == ShockMount::curve ? (v.shock.curve.empty() ? S(0.0) : v.shock.curve[0])
+                                                                : v.shock.length;
+}
+
+}  // namespace pitlane
