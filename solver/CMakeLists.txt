@@ -1,8 +1,12 @@
-# solver: the physics. Eigen and the standard library only: no JSON, no I/O.
+# solver: the physics. Eigen, Ipopt (inside src/ only) and the standard library: no JSON, no I/O.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
 add_library(pitlane_solver
   src/model.cpp
   src/trim.cpp
   src/sensitivity.cpp
+  src/optimize.cpp
 )
 target_include_directories(pitlane_solver PUBLIC include PRIVATE src)
-target_link_libraries(pitlane_solver PRIVATE Eigen3::Eigen)
+target_link_libraries(pitlane_solver PRIVATE Eigen3::Eigen PkgConfig::IPOPT)

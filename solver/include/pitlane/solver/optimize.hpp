@@ -1,0 +1,103 @@
+// Setup optimisation and calibration: find parameter values whose trims reach target quantities at
+// chosen conditions, within bounds and constraints, with exact first derivatives (implicit
+// differentiation through the equilibrium). Ipopt solves it; no Ipopt type appears here.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "pitlane/solver/error.hpp"
+#include "pitlane/solver/model.hpp"
+#include "pitlane/solver/trim.hpp"
+
+namespace pitlane {
+
+struct Independent {
+  std::string path;
+  double min = 0.0, max = 0.0;
+  double initial = std::numeric_limits<double>::quiet_NaN();  // NaN: the vehicle's value
+  double step = 0.0;           // settable grid from min (0: continuous), or
+  std::vector<double> values;  // a catalogue of settable values
+};
+
+// quantity at a condition: `value`, weighted in least squares, or within +-tolerance.
+struct Target {
+  std::string condition;
+  std::string quantity;
+  double value = 0.0;
+  double weight = 1.0;
+  double tolerance = 0.0;  // 0: reach it exactly when possible
+};
+
+struct Constraint {
+  std::string condition;
+  std::string quantity;
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+};
+
+struct Hold {  // keep a quantity at its initial value
+  std::string condition;
+  std::string quantity;
+};
+
+struct OptimizationRequest {
+  std::vector<Condition> conditions;  // named; targets refer to them by name
+  std::vector<Independent> independents;
+  std::vector<Target> targets;
+  std::vector<Constraint> constraints;
+  std::vector<Hold> hold;
+  SetupMode mode = SetupMode::pit_lane;  // pit lane: independents must be adjustables
+  double time_limit = 2.0;               // s, wall time
+  int max_iterations = 200;
+  bool derivative_test = false;          // run Ipopt's derivative checker (tests)
+  std::string derivative_test_output;    // file for the checker's report
+};
+
+enum class OptimizationStatus {
+  optimal,              // targets reached (or least squares converged with all within tolerance)
+  targets_unreachable,  // the closest reachable setup; remaining errors per target
+  time_limit,           // stopped at the wall-time limit: the best setup found so far
+  iteration_limit,
+  constraints_infeasible,  // no setup within bounds satisfies the constraints and holds
+  trim_failed,             // the base setup has no equilibrium at a condition
+};
+std::string_view status_code(OptimizationStatus status);
+
+struct IndependentResult {
+  std::string path;
+  double initial = 0.0, optimized = 0.0, settable = 0.0;
+};
+
+struct MeasureResult {  // a target, constraint or hold
+  std::string condition, quantity;
+  double value = 0.0;  // target value (targets), held value (holds)
+  double min = 0.0, max = 0.0;  // constraints
+  double initial = 0.0, achieved = 0.0, achieved_settable = 0.0;
+  bool satisfied = true;  // within tolerance / bounds, at the settable values
+};
+
+struct SensitivityEntry {
+  std::string condition, quantity, path;
+  double value = 0.0;  // d quantity / d parameter at the optimum, SI
+};
+
+struct OptimizationResult {
+  OptimizationStatus status = OptimizationStatus::optimal;
+  std::string message;
+  std::vector<IndependentResult> independents;
+  std::vector<MeasureResult> targets, constraints, holds;
+  std::vector<TrimResult> trims_before, trims_after, trims_after_continuous;
+  std::vector<SensitivityEntry> sensitivities;
+  VehicleDescription optimized_vehicle;  // with the settable values
+  int iterations = 0;
+  double time = 0.0;  // s
+};
+
+// Errors (values, not exceptions): "invalid_request" with an issue per bad field (paths such as
+// "independents.1.path", "targets.0.condition"), "invalid_setup" for independents outside the
+// vehicle's adjustables in pit-lane mode.
+Result<OptimizationResult> optimize(const VehicleDescription& base, const OptimizationRequest& request);
+
+}  // namespace pitlane

@@ -1,0 +1,638 @@
+// The setup optimiser: an Ipopt TNLP over scaled independents whose constraint functions are trim
+// quantities, with exact gradients from trim_sensitivity; then snapping to settable hardware.
+//
+// Variables z_j = (p_j - p0_j) / range_j (range = max - min of the independent).
+// Phase A (targets reachable): min 1/2 |z|^2 subject to (q_t - v_t)/s_t in [-tol_t/s_t, tol_t/s_t]
+//   for every target, (q_h - q_h0)/s_h = 0 for holds, q_c/s_c in [min/s_c, max/s_c] for constraints:
+//   the smallest scaled change that reaches the targets.
+// Phase B (Phase A infeasible, or more targets than independents): min 1/2 sum w_t ((q_t - v_t)/s_t)^2
+//   + eps/2 |z|^2 under the same holds and constraints: the closest reachable setup.
+// s = max(|value|, 1e-3) for a target, the quantity's initial magnitude for holds and constraints.
+#include "pitlane/solver/optimize.hpp"
+
+#include <IpIpoptApplication.hpp>
+#include <IpTNLP.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "pitlane/solver/sensitivity.hpp"
+
+namespace pitlane {
+
+std::string_view status_code(OptimizationStatus s) {
+  switch (s) {
+    case OptimizationStatus::optimal: return "optimal";
+    case OptimizationStatus::targets_unreachable: return "targets_unreachable";
+    case OptimizationStatus::time_limit: return "time_limit";
+    case OptimizationStatus::iteration_limit: return "iteration_limit";
+    case OptimizationStatus::constraints_infeasible: return "constraints_infeasible";
+    case OptimizationStatus::trim_failed: return "trim_failed";
+  }
+  return "optimal";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Measure {
+  int condition = 0;
+  Q quantity = Q::wheelbase;
+  double scale = 1.0;
+};
+
+// Trims and their gradients at a point of parameter space, cached on the point.
+class Evaluator {
+ public:
+  Evaluator(const VehicleDescription& base, const std::vector<Condition>& conditions, std::vector<std::string> paths,
+            std::vector<Measure> measures)
+      : base_(base), conditions_(conditions), paths_(std::move(paths)), measures_(std::move(measures)) {}
+
+  // Trims at p (and d measure / d p with `gradients`); false when the vehicle is invalid there or
+  // any trim fails.
+  bool evaluate(const std::vector<double>& p, bool gradients) {
+    if (have_ && p == p_ && (have_grad_ || !gradients)) return ok_;
+    p_ = p;
+    have_ = true;
+    have_grad_ = false;
+    ok_ = false;
+    VehicleDescription v = base_;
+    for (size_t j = 0; j < paths_.size(); ++j)
+      if (!set_parameter(v, paths_[j], p[j])) return false;
+    auto model = build_model(v);
+    if (!model) return false;
+    model_ = std::move(*model);
+    trims_.resize(conditions_.size());
+    for (size_t i = 0; i < conditions_.size(); ++i) {
+      const TrimState* warm = warm_.size() == conditions_.size() ? &warm_[i] : nullptr;
+      trims_[i] = solve_trim(model_, conditions_[i], {}, warm);
+      if (!trims_[i].ok()) return false;
+    }
+    warm_.resize(conditions_.size());
+    for (size_t i = 0; i < conditions_.size(); ++i) warm_[i] = trims_[i].state;
+    values_.assign(measures_.size(), 0.0);
+    for (size_t k = 0; k < measures_.size(); ++k) values_[k] = trims_[measures_[k].condition][measures_[k].quantity];
+    ok_ = true;
+    if (gradients) return compute_gradients();
+    return true;
+  }
+
+  const std::vector<double>& values() const { return values_; }
+  // grad[k][j] = d measure k / d p_j
+  const std::vector<std::vector<double>>& gradients() const { return grad_; }
+  const std::vector<TrimResult>& trims() const { return trims_; }
+  const Model& model() const { return model_; }
+
+ private:
+  bool compute_gradients() {
+    grad_.assign(measures_.size(), std::vector<double>(paths_.size(), 0.0));
+    sens_.clear();
+    for (size_t i = 0; i < conditions_.size(); ++i) {
+      auto s = trim_sensitivity(model_, trims_[i], paths_);
+      if (!s) return ok_ = false;
+      sens_.push_back(std::move(*s));
+    }
+    for (size_t k = 0; k < measures_.size(); ++k)
+      for (size_t j = 0; j < paths_.size(); ++j)
+        grad_[k][j] = sens_[measures_[k].condition].quantity[j][static_cast<int>(measures_[k].quantity)];
+    have_grad_ = true;
+    return true;
+  }
+
+  VehicleDescription base_;
+  std::vector<Condition> conditions_;
+  std::vector<std::string> paths_;
+  std::vector<Measure> measures_;
+  std::vector<double> p_;
+  bool have_ = false, have_grad_ = false, ok_ = false;
+  Model model_;
+  std::vector<TrimResult> trims_;
+  std::vector<TrimState> warm_;
+  std::vector<double> values_;
+  std::vector<std::vector<double>> grad_;
+  std::vector<TrimSensitivity> sens_;
+};
+
+enum class Phase { smallest_change, least_squares };
+
+// The NLP in scaled variables. Measures are ordered: targets, holds, constraints.
+class SetupNlp : public Ipopt::TNLP {
+ public:
+  struct Setup {
+    Phase phase;
+    std::vector<double> p0, range, lower, upper;  // in parameter units
+    std::vector<double> start;                    // z
+    size_t n_targets = 0, n_holds = 0, n_constraints = 0;
+    std::vector<double> target_value, target_tolerance, target_weight, scale;  // per measure
+    std::vector<double> hold_value, cmin, cmax;
+    double deadline_seconds = 2.0;
+    Clock::time_point started;
+  };
+
+  SetupNlp(Evaluator& ev, Setup s) : ev_(ev), s_(std::move(s)) {}
+
+  std::vector<double> best_z;
+  bool timed_out = false;
+  int iterations = 0;
+
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
+                    IndexStyleEnum& style) override {
+    n = static_cast<Ipopt::Index>(s_.p0.size());
+    m = static_cast<Ipopt::Index>(rows());
+    nnz_jac = n * m;  // every trim quantity depends on every independent
+    nnz_h = 0;        // limited-memory Hessian
+    style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* xl, Ipopt::Number* xu, Ipopt::Index, Ipopt::Number* gl,
+                       Ipopt::Number* gu) override {
+    for (Ipopt::Index j = 0; j < n; ++j) {
+      xl[j] = (s_.lower[j] - s_.p0[j]) / s_.range[j];
+      xu[j] = (s_.upper[j] - s_.p0[j]) / s_.range[j];
+    }
+    size_t r = 0;
+    if (s_.phase == Phase::smallest_change) {
+      for (size_t t = 0; t < s_.n_targets; ++t, ++r) {
+        gl[r] = -s_.target_tolerance[t] / s_.scale[t];
+        gu[r] = s_.target_tolerance[t] / s_.scale[t];
+      }
+    }
+    for (size_t h = 0; h < s_.n_holds; ++h, ++r) gl[r] = gu[r] = 0.0;
+    for (size_t c = 0; c < s_.n_constraints; ++c, ++r) {
+      const double sc = s_.scale[s_.n_targets + s_.n_holds + c];
+      gl[r] = std::isfinite(s_.cmin[c]) ? s_.cmin[c] / sc : -2e19;
+      gu[r] = std::isfinite(s_.cmax[c]) ? s_.cmax[c] / sc : 2e19;
+    }
+    return true;
+  }
+
+  bool get_starting_point(Ipopt::Index n, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
+                          bool, Ipopt::Number*) override {
+    for (Ipopt::Index j = 0; j < n; ++j) x[j] = s_.start[j];
+    return true;
+  }
+
+  bool eval_f(Ipopt::Index n, const Ipopt::Number* z, bool, Ipopt::Number& f) override {
+    f = 0.0;
+    for (Ipopt::Index j = 0; j < n; ++j) f += 0.5 * z[j] * z[j];
+    if (s_.phase == Phase::smallest_change) return true;
+    if (!at(n, z, false)) return false;
+    f *= kRegularisation;
+    for (size_t t = 0; t < s_.n_targets; ++t) {
+      const double e = residual(t);
+      f += 0.5 * s_.target_weight[t] * e * e;
+    }
+    return true;
+  }
+
+  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* z, bool, Ipopt::Number* g) override {
+    for (Ipopt::Index j = 0; j < n; ++j) g[j] = z[j];
+    if (s_.phase == Phase::smallest_change) return true;
+    if (!at(n, z, true)) return false;
+    for (Ipopt::Index j = 0; j < n; ++j) g[j] *= kRegularisation;
+    const auto& grad = ev_.gradients();
+    for (size_t t = 0; t < s_.n_targets; ++t) {
+      const double e = residual(t);
+      for (Ipopt::Index j = 0; j < n; ++j) g[j] += s_.target_weight[t] * e * grad[t][j] * s_.range[j] / s_.scale[t];
+    }
+    return true;
+  }
+
+  bool eval_g(Ipopt::Index n, const Ipopt::Number* z, bool, Ipopt::Index, Ipopt::Number* g) override {
+    if (!at(n, z, false)) return false;
+    const auto& q = ev_.values();
+    size_t r = 0;
+    for (size_t k = first_row_measure(); k < q.size(); ++k, ++r) g[r] = row_value(k, q[k]);
+    return true;
+  }
+
+  bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* z, bool, Ipopt::Index m, Ipopt::Index, Ipopt::Index* row,
+                  Ipopt::Index* col, Ipopt::Number* values) override {
+    if (values == nullptr) {
+      for (Ipopt::Index r = 0, e = 0; r < m; ++r)
+        for (Ipopt::Index j = 0; j < n; ++j, ++e) {
+          row[e] = r;
+          col[e] = j;
+        }
+      return true;
+    }
+    if (!at(n, z, true)) return false;
+    const auto& grad = ev_.gradients();
+    Ipopt::Index e = 0;
+    for (size_t k = first_row_measure(); k < grad.size(); ++k)
+      for (Ipopt::Index j = 0; j < n; ++j) values[e++] = grad[k][j] * s_.range[j] / s_.scale[k];
+    return true;
+  }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                             Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
+                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    iterations = iter;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - s_.started).count();
+    if (elapsed > s_.deadline_seconds) {
+      timed_out = true;
+      return false;
+    }
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* z, const Ipopt::Number*,
+                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
+                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    best_z.assign(z, z + n);
+  }
+
+ private:
+  static constexpr double kRegularisation = 1e-8;
+
+  size_t rows() const {
+    return (s_.phase == Phase::smallest_change ? s_.n_targets : 0) + s_.n_holds + s_.n_constraints;
+  }
+  size_t first_row_measure() const { return s_.phase == Phase::smallest_change ? 0 : s_.n_targets; }
+
+  double residual(size_t t) const { return (ev_.values()[t] - s_.target_value[t]) / s_.scale[t]; }
+
+  double row_value(size_t k, double q) const {
+    if (k < s_.n_targets) return (q - s_.target_value[k]) / s_.scale[k];
+    if (k < s_.n_targets + s_.n_holds) return (q - s_.hold_value[k - s_.n_targets]) / s_.scale[k];
+    return q / s_.scale[k];
+  }
+
+  bool at(Ipopt::Index n, const Ipopt::Number* z, bool gradients) {
+    std::vector<double> p(n);
+    for (Ipopt::Index j = 0; j < n; ++j) p[j] = s_.p0[j] + z[j] * s_.range[j];
+    return ev_.evaluate(p, gradients);
+  }
+
+  Evaluator& ev_;
+  Setup s_;
+};
+
+struct Outcome {
+  Ipopt::ApplicationReturnStatus status;
+  std::vector<double> z;
+  bool timed_out = false;
+  int iterations = 0;
+};
+
+Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const OptimizationRequest& req) {
+  Ipopt::SmartPtr<SetupNlp> nlp = new SetupNlp(ev, setup);
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  app->Options()->SetNumericValue("tol", 1e-10);
+  app->Options()->SetNumericValue("acceptable_tol", 1e-7);
+  app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
+  app->Options()->SetIntegerValue("max_iter", req.max_iterations);
+  app->Options()->SetStringValue("mu_strategy", "adaptive");
+  if (req.derivative_test) {
+    app->Options()->SetStringValue("derivative_test", "first-order");
+    app->Options()->SetNumericValue("derivative_test_tol", 1e-5);
+    app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
+    if (!req.derivative_test_output.empty()) {
+      app->Options()->SetStringValue("output_file", req.derivative_test_output);
+      app->Options()->SetIntegerValue("file_print_level", 5);
+    }
+  }
+  Outcome out;
+  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+    out.status = Ipopt::Internal_Error;
+    return out;
+  }
+  out.status = app->OptimizeTNLP(nlp);
+  out.z = nlp->best_z;
+  out.timed_out = nlp->timed_out;
+  out.iterations = nlp->iterations;
+  return out;
+}
+
+bool succeeded(Ipopt::ApplicationReturnStatus s) {
+  return s == Ipopt::Solve_Succeeded || s == Ipopt::Solved_To_Acceptable_Level;
+}
+
+std::string fmt(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+}  // namespace
+
+Result<OptimizationResult> optimize(const VehicleDescription& base_in, const OptimizationRequest& req) {
+  const auto started = Clock::now();
+  std::vector<Issue> issues;
+  VehicleDescription base = base_in;
+
+  // Conditions, by name.
+  std::map<std::string, int> by_name;
+  for (size_t i = 0; i < req.conditions.size(); ++i) {
+    const std::string p = "conditions." + std::to_string(i);
+    if (req.conditions[i].name.empty()) issues.push_back({p + ".name", "every condition needs a name the targets can refer to"});
+    else if (by_name.count(req.conditions[i].name)) issues.push_back({p + ".name", "the name '" + req.conditions[i].name + "' is used twice"});
+    else by_name[req.conditions[i].name] = static_cast<int>(i);
+    for (const auto& e : validate_condition(req.conditions[i])) issues.push_back({p + "." + e.path, e.message});
+  }
+  if (req.conditions.empty()) issues.push_back({"conditions", "at least one condition is needed"});
+
+  // Independents.
+  std::vector<std::string> paths;
+  std::vector<double> p0, lower, upper, range;
+  std::set<std::string> seen;
+  for (size_t j = 0; j < req.independents.size(); ++j) {
+    const Independent& ind = req.independents[j];
+    const std::string p = "independents." + std::to_string(j);
+    auto value = get_parameter(base, ind.path);
+    if (!value) {
+      issues.push_back({p + ".path", "'" + ind.path + "' is not a numeric parameter of the vehicle"});
+      continue;
+    }
+    if (seen.count(ind.path)) issues.push_back({p + ".path", "'" + ind.path + "' is listed twice"});
+    seen.insert(ind.path);
+    if (ind.path.ends_with("_teeth"))
+      issues.push_back({p + ".path", "teeth counts are whole numbers without derivatives; choose them by trying each"});
+    if (!std::isfinite(ind.min) || !std::isfinite(ind.max) || ind.min >= ind.max) {
+      issues.push_back({p, "min must be smaller than max"});
+      continue;
+    }
+    if (req.mode == SetupMode::pit_lane) {
+      const Adjustable* a = find_adjustable(base, ind.path);
+      if (!a) {
+        issues.push_back({p + ".path", "'" + ind.path + "' is not an adjustable of this vehicle (pit-lane mode)"});
+        continue;
+      }
+      if (ind.min < a->min - 1e-12 || ind.max > a->max + 1e-12)
+        issues.push_back({p, "the bounds [" + fmt(ind.min) + ", " + fmt(ind.max) + "] leave the adjustable range [" +
+                                 fmt(a->min) + ", " + fmt(a->max) + "]"});
+    }
+    const double start = std::isfinite(ind.initial) ? ind.initial : *value;
+    if (start < ind.min || start > ind.max)
+      issues.push_back({p + ".initial", "the initial value " + fmt(start) + " lies outside [" + fmt(ind.min) + ", " + fmt(ind.max) + "]"});
+    paths.push_back(ind.path);
+    p0.push_back(start);
+    lower.push_back(ind.min);
+    upper.push_back(ind.max);
+    range.push_back(ind.max - ind.min);
+  }
+  if (req.independents.empty()) issues.push_back({"independents", "at least one independent is needed"});
+
+  // Measures: targets, holds, constraints.
+  std::vector<Measure> measures;
+  auto measure = [&](const std::string& p, const std::string& cond, const std::string& qname) -> bool {
+    auto it = by_name.find(cond);
+    auto q = quantity_by_name(qname);
+    bool ok = true;
+    if (it == by_name.end()) {
+      issues.push_back({p + ".condition", "no condition is named '" + cond + "'"});
+      ok = false;
+    }
+    if (!q) {
+      issues.push_back({p + ".quantity", "'" + qname + "' is not a trim quantity"});
+      ok = false;
+    }
+    if (ok) measures.push_back({it->second, *q, 1.0});
+    return ok;
+  };
+  for (size_t t = 0; t < req.targets.size(); ++t) {
+    const std::string p = "targets." + std::to_string(t);
+    measure(p, req.targets[t].condition, req.targets[t].quantity);
+    if (!std::isfinite(req.targets[t].value)) issues.push_back({p + ".value", "must be a finite number"});
+    if (!(req.targets[t].weight > 0.0)) issues.push_back({p + ".weight", "must be greater than zero"});
+    if (!(req.targets[t].tolerance >= 0.0)) issues.push_back({p + ".tolerance", "must not be negative"});
+  }
+  for (size_t h = 0; h < req.hold.size(); ++h) measure("hold." + std::to_string(h), req.hold[h].condition, req.hold[h].quantity);
+  for (size_t c = 0; c < req.constraints.size(); ++c) {
+    const std::string p = "constraints." + std::to_string(c);
+    measure(p, req.constraints[c].condition, req.constraints[c].quantity);
+    if (!(req.constraints[c].min <= req.constraints[c].max)) issues.push_back({p, "min must not exceed max"});
+  }
+  if (req.targets.empty() && req.constraints.empty()) issues.push_back({"targets", "at least one target or constraint is needed"});
+  if (!(req.time_limit > 0.0)) issues.push_back({"time_limit", "must be greater than zero"});
+  if (req.max_iterations < 1) issues.push_back({"max_iterations", "must be at least 1"});
+  if (!issues.empty()) return fail("invalid_request", "the optimisation request has " + std::to_string(issues.size()) + " problem(s)", std::move(issues));
+
+  for (size_t j = 0; j < paths.size(); ++j) (void)set_parameter(base, paths[j], p0[j]);
+  Evaluator ev(base, req.conditions, paths, measures);
+  OptimizationResult res;
+  if (!ev.evaluate(p0, true)) {
+    auto model = build_model(base);
+    if (!model) return std::unexpected(model.error());
+    res.status = OptimizationStatus::trim_failed;
+    res.message = "the starting setup has no equilibrium at every condition";
+    for (const auto& c : req.conditions) {
+      res.trims_before.push_back(solve_trim(*model, c));
+      if (!res.trims_before.back().ok()) res.message = res.trims_before.back().message;
+    }
+    res.time = std::chrono::duration<double>(Clock::now() - started).count();
+    return res;
+  }
+  res.trims_before = ev.trims();
+  const std::vector<double> initial_values = ev.values();
+
+  SetupNlp::Setup setup;
+  setup.p0 = p0;
+  setup.range = range;
+  setup.lower = lower;
+  setup.upper = upper;
+  setup.start.assign(p0.size(), 0.0);
+  setup.n_targets = req.targets.size();
+  setup.n_holds = req.hold.size();
+  setup.n_constraints = req.constraints.size();
+  setup.deadline_seconds = req.time_limit;
+  setup.started = started;
+  for (const auto& t : req.targets) {
+    setup.target_value.push_back(t.value);
+    setup.target_tolerance.push_back(t.tolerance);
+    setup.target_weight.push_back(t.weight);
+    setup.scale.push_back(std::max(std::abs(t.value), 1e-3));
+  }
+  for (size_t h = 0; h < req.hold.size(); ++h) {
+    const double v = initial_values[req.targets.size() + h];
+    setup.hold_value.push_back(v);
+    setup.scale.push_back(std::max(std::abs(v), 1e-3));
+  }
+  for (size_t c = 0; c < req.constraints.size(); ++c) {
+    const auto& k = req.constraints[c];
+    setup.cmin.push_back(k.min);
+    setup.cmax.push_back(k.max);
+    const double v = initial_values[req.targets.size() + req.hold.size() + c];
+    const double bound = std::max(std::isfinite(k.min) ? std::abs(k.min) : 0.0, std::isfinite(k.max) ? std::abs(k.max) : 0.0);
+    setup.scale.push_back(std::max({std::abs(v), bound, 1e-3}));
+  }
+
+  // Phase A when the targets may be reachable; Phase B when they are not (or overdetermine).
+  Outcome out;
+  bool reached = false;
+  if (req.targets.size() <= paths.size()) {
+    setup.phase = Phase::smallest_change;
+    out = run_ipopt(ev, setup, req);
+    reached = succeeded(out.status);
+  }
+  int iterations = out.iterations;
+  if (!reached && !out.timed_out) {
+    setup.phase = Phase::least_squares;
+    if (!out.z.empty()) setup.start = out.z;
+    // Start the least squares inside the bounds.
+    for (size_t j = 0; j < setup.start.size(); ++j)
+      setup.start[j] = std::clamp(setup.start[j], (lower[j] - p0[j]) / range[j], (upper[j] - p0[j]) / range[j]);
+    out = run_ipopt(ev, setup, req);
+    iterations += out.iterations;
+  }
+  std::vector<double> p_opt = p0;
+  if (!out.z.empty())
+    for (size_t j = 0; j < p0.size(); ++j) p_opt[j] = std::clamp(p0[j] + out.z[j] * range[j], lower[j], upper[j]);
+  if (!ev.evaluate(p_opt, true)) {
+    p_opt = p0;
+    ev.evaluate(p0, true);
+  }
+  const std::vector<double> continuous_values = ev.values();
+  res.trims_after_continuous = ev.trims();
+  const auto grad = ev.gradients();
+
+  // Settable hardware: the settable neighbours of each discrete independent, every combination
+  // (up to 2^10; beyond, the nearest settable value of each), judged on targets and constraints.
+  auto merit = [&](const std::vector<double>& q) {
+    double m = 0.0;
+    for (size_t t = 0; t < req.targets.size(); ++t) {
+      const double e = std::max(0.0, std::abs(q[t] - req.targets[t].value) - req.targets[t].tolerance) / setup.scale[t];
+      m += req.targets[t].weight * e * e;
+    }
+    for (size_t h = 0; h < req.hold.size(); ++h) {
+      const size_t k = req.targets.size() + h;
+      const double e = (q[k] - setup.hold_value[h]) / setup.scale[k];
+      m += 1e3 * e * e;
+    }
+    for (size_t c = 0; c < req.constraints.size(); ++c) {
+      const size_t k = req.targets.size() + req.hold.size() + c;
+      const double over = std::max({0.0, req.constraints[c].min - q[k], q[k] - req.constraints[c].max}) / setup.scale[k];
+      m += 1e6 * over * over;
+    }
+    return m;
+  };
+  std::vector<std::vector<double>> choices(paths.size());
+  for (size_t j = 0; j < paths.size(); ++j) {
+    const Independent& ind = req.independents[j];
+    Adjustable a;
+    a.min = ind.min;
+    a.max = ind.max;
+    a.step = ind.step;
+    a.values = ind.values;
+    if (ind.step <= 0.0 && ind.values.empty()) {
+      choices[j] = {p_opt[j]};
+      continue;
+    }
+    const double near = nearest_settable(a, p_opt[j]);
+    double other = near;
+    if (!ind.values.empty()) {
+      double best = std::numeric_limits<double>::infinity();
+      for (double v : ind.values)
+        if (v != near && std::abs(v - p_opt[j]) < best && (v - p_opt[j]) * (near - p_opt[j]) <= 0.0) {
+          best = std::abs(v - p_opt[j]);
+          other = v;
+        }
+    } else {
+      other = near + (p_opt[j] >= near ? ind.step : -ind.step);
+      if (other < ind.min - 1e-12 || other > ind.max + 1e-12) other = near;
+    }
+    choices[j] = other == near ? std::vector<double>{near} : std::vector<double>{near, other};
+  }
+  size_t combos = 1;
+  for (const auto& c : choices) combos *= c.size();
+  if (combos > 1024) {
+    for (auto& c : choices) c.resize(1);
+    combos = 1;
+  }
+  std::vector<double> best_p = p_opt;
+  double best_merit = std::numeric_limits<double>::infinity();
+  bool any_settable = false;
+  for (size_t code = 0; code < combos; ++code) {
+    std::vector<double> p(paths.size());
+    size_t rest = code;
+    for (size_t j = 0; j < paths.size(); ++j) {
+      p[j] = choices[j][rest % choices[j].size()];
+      rest /= choices[j].size();
+    }
+    if (!ev.evaluate(p, false)) continue;
+    const double mer = merit(ev.values());
+    if (mer < best_merit) {
+      best_merit = mer;
+      best_p = p;
+      any_settable = true;
+    }
+  }
+  if (!any_settable) best_p = p_opt;
+  ev.evaluate(best_p, false);
+  const std::vector<double> settable_values = ev.values();
+  res.trims_after = ev.trims();
+  res.optimized_vehicle = base;
+  for (size_t j = 0; j < paths.size(); ++j) (void)set_parameter(res.optimized_vehicle, paths[j], best_p[j]);
+
+  // Report.
+  for (size_t j = 0; j < paths.size(); ++j) res.independents.push_back({paths[j], p0[j], p_opt[j], best_p[j]});
+  bool all_targets = true;
+  for (size_t t = 0; t < req.targets.size(); ++t) {
+    const auto& tg = req.targets[t];
+    MeasureResult mr{tg.condition, tg.quantity, tg.value, 0, 0, initial_values[t], continuous_values[t], settable_values[t], true};
+    const double allowed = std::max(tg.tolerance, 1e-4 * setup.scale[t]);
+    mr.satisfied = std::abs(settable_values[t] - tg.value) <= allowed;
+    if (std::abs(continuous_values[t] - tg.value) > allowed) all_targets = false;
+    res.targets.push_back(mr);
+  }
+  for (size_t h = 0; h < req.hold.size(); ++h) {
+    const size_t k = req.targets.size() + h;
+    MeasureResult mr{req.hold[h].condition, req.hold[h].quantity, setup.hold_value[h], 0, 0, initial_values[k], continuous_values[k], settable_values[k], true};
+    mr.satisfied = std::abs(settable_values[k] - setup.hold_value[h]) <= 1e-4 * setup.scale[k];
+    res.holds.push_back(mr);
+  }
+  bool constraints_ok = true;
+  for (size_t c = 0; c < req.constraints.size(); ++c) {
+    const size_t k = req.targets.size() + req.hold.size() + c;
+    const auto& ct = req.constraints[c];
+    MeasureResult mr{ct.condition, ct.quantity, 0, ct.min, ct.max, initial_values[k], continuous_values[k], settable_values[k], true};
+    const double slack = 1e-6 * setup.scale[k];
+    mr.satisfied = settable_values[k] >= ct.min - slack && settable_values[k] <= ct.max + slack;
+    if (continuous_values[k] < ct.min - slack || continuous_values[k] > ct.max + slack) constraints_ok = false;
+    res.constraints.push_back(mr);
+  }
+  for (size_t t = 0; t < req.targets.size(); ++t)
+    for (size_t j = 0; j < paths.size(); ++j)
+      res.sensitivities.push_back({req.targets[t].condition, req.targets[t].quantity, paths[j], grad[t][j]});
+
+  res.iterations = iterations;
+  if (out.timed_out) {
+    res.status = OptimizationStatus::time_limit;
+    res.message = "stopped at the time limit of " + fmt(req.time_limit) + " s: the best setup found so far";
+  } else if (!constraints_ok) {
+    res.status = OptimizationStatus::constraints_infeasible;
+    res.message = "no setup within the bounds satisfies every constraint and hold; the closest is given";
+  } else if (out.status == Ipopt::Maximum_Iterations_Exceeded) {
+    res.status = OptimizationStatus::iteration_limit;
+    res.message = "stopped at " + std::to_string(req.max_iterations) + " iterations: the best setup found so far";
+  } else if (all_targets) {
+    res.status = OptimizationStatus::optimal;
+    res.message = reached ? "every target reached with the smallest change from the base setup"
+                          : "every target reached (least squares)";
+  } else {
+    res.status = OptimizationStatus::targets_unreachable;
+    std::string worst;
+    double worst_e = -1.0;
+    for (size_t t = 0; t < res.targets.size(); ++t) {
+      const double e = std::abs(res.targets[t].achieved - res.targets[t].value) / setup.scale[t];
+      if (e > worst_e) {
+        worst_e = e;
+        worst = res.targets[t].quantity + " at '" + res.targets[t].condition + "' stays " +
+                fmt(res.targets[t].achieved) + " against " + fmt(res.targets[t].value);
+      }
+    }
+    res.message = "the targets cannot all be reached within the bounds; the closest reachable setup is given (" + worst + ")";
+  }
+  res.time = std::chrono::duration<double>(Clock::now() - started).count();
+  return res;
+}
+
+}  // namespace pitlane
