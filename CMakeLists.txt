@@ -21,6 +21,7 @@ find_package(fmt REQUIRED)
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 add_subdirectory(solver)
+add_subdirectory(storage)
 add_subdirectory(api)
 add_subdirectory(clients/cli)
 

@@ -31,3 +31,9 @@ target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtes
 target_compile_definitions(cli_tests PRIVATE PITLANE_CLI="$<TARGET_FILE:pitlane>" PITLANE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_dependencies(cli_tests pitlane)
 gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
+
+# Storage: migrations, versions, the run log, replace_all (SQLite on temporary files).
+find_package(SQLite3 REQUIRED)
+add_executable(storage_tests storage/storage_test.cpp)
+target_link_libraries(storage_tests PRIVATE pitlane_storage SQLite::SQLite3 GTest::gtest_main)
+gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)

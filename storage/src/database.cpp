@@ -1,0 +1,926 @@
+// The repositories of the team database: connection pool, migrations, optimistic versioning, the
+// group-committing run log, whole-database snapshot and replace.
+#include "pitlane/storage/database.hpp"
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <ctime>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <utility>
+
+#include "sqlite.hpp"
+
+namespace pitlane::storage {
+
+using detail::Connection;
+using detail::Statement;
+using detail::Transaction;
+
+std::string_view code_name(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::not_found: return "not_found";
+    case ErrorCode::conflict: return "conflict";
+    case ErrorCode::in_use: return "in_use";
+    case ErrorCode::invalid: return "invalid";
+    case ErrorCode::database: return "database";
+  }
+  return "database";
+}
+
+std::string_view kind_name(RunKind kind) {
+  switch (kind) {
+    case RunKind::trim: return "trim";
+    case RunKind::sweep: return "sweep";
+    case RunKind::optimize: return "optimize";
+  }
+  return "trim";
+}
+
+std::optional<RunKind> kind_from_name(std::string_view name) {
+  if (name == "trim") return RunKind::trim;
+  if (name == "sweep") return RunKind::sweep;
+  if (name == "optimize") return RunKind::optimize;
+  return std::nullopt;
+}
+
+std::string now_iso8601() {
+  const auto now = std::chrono::system_clock::now();
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count();
+  const std::time_t secs = static_cast<std::time_t>(ms / 1000);
+  std::tm tm{};
+  gmtime_r(&secs, &tm);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
+                tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms % 1000));
+  return buf;
+}
+
+namespace {
+
+Error not_found(std::string what, Id id) {
+  return Error{ErrorCode::not_found, what + " " + std::to_string(id) + " does not exist", 0};
+}
+
+Error conflict(std::string what, Id id, std::int64_t expected, std::int64_t current) {
+  return Error{ErrorCode::conflict,
+               what + " " + std::to_string(id) + " is at version " + std::to_string(current) + ", not " +
+                   std::to_string(expected) + ": it was changed since it was read",
+               current};
+}
+
+// ---- SQL: constants only; every value is bound. ---------------------------------------------
+
+constexpr char kUserVersion[] = "PRAGMA user_version";
+constexpr char kSeedPending[] = "SELECT value = 'pending' FROM meta WHERE key = 'seed'";
+constexpr char kSeedDone[] = "UPDATE meta SET value = 'done' WHERE key = 'seed'";
+constexpr char kDeferForeignKeys[] = "PRAGMA defer_foreign_keys = ON";
+constexpr char kForeignKeyCheck[] = "PRAGMA foreign_key_check";
+
+constexpr char kListVehicles[] = "SELECT id, name, '', version, created_at, updated_at FROM vehicles ORDER BY id";
+constexpr char kListVehiclesFull[] =
+    "SELECT id, name, document, version, created_at, updated_at FROM vehicles ORDER BY id";
+constexpr char kGetVehicle[] = "SELECT id, name, document, version, created_at, updated_at FROM vehicles WHERE id = ?1";
+constexpr char kVehicleVersion[] = "SELECT version FROM vehicles WHERE id = ?1";
+constexpr char kInsertVehicle[] =
+    "INSERT INTO vehicles (name, document, version, created_at, updated_at) VALUES (?1, ?2, 1, ?3, ?3)";
+constexpr char kUpdateVehicle[] =
+    "UPDATE vehicles SET name = ?1, document = ?2, version = version + 1, updated_at = ?3 "
+    "WHERE id = ?4 AND version = ?5";
+constexpr char kDeleteVehicle[] = "DELETE FROM vehicles WHERE id = ?1";
+constexpr char kCountSetupsOfVehicle[] = "SELECT COUNT(*) FROM setups WHERE vehicle_id = ?1";
+constexpr char kImportVehicle[] =
+    "INSERT INTO vehicles (id, name, document, version, created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6)";
+
+constexpr char kListSetups[] =
+    "SELECT id, vehicle_id, parent_id, name, notes, author, values_json, version, created_at, updated_at "
+    "FROM setups WHERE vehicle_id = ?1 ORDER BY id";
+constexpr char kListAllSetups[] =
+    "SELECT id, vehicle_id, parent_id, name, notes, author, values_json, version, created_at, updated_at "
+    "FROM setups ORDER BY id";
+constexpr char kGetSetup[] =
+    "SELECT id, vehicle_id, parent_id, name, notes, author, values_json, version, created_at, updated_at "
+    "FROM setups WHERE id = ?1";
+constexpr char kSetupVehicleAndParent[] = "SELECT vehicle_id, parent_id, version FROM setups WHERE id = ?1";
+constexpr char kInsertSetup[] =
+    "INSERT INTO setups (vehicle_id, parent_id, name, notes, author, values_json, version, created_at, updated_at) "
+    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, 1, ?7, ?7)";
+constexpr char kUpdateSetup[] =
+    "UPDATE setups SET parent_id = ?1, name = ?2, notes = ?3, author = ?4, values_json = ?5, version = version + 1, "
+    "updated_at = ?6 WHERE id = ?7 AND version = ?8";
+constexpr char kDeleteSetup[] = "DELETE FROM setups WHERE id = ?1";
+constexpr char kCountChildren[] = "SELECT COUNT(*) FROM setups WHERE parent_id = ?1";
+constexpr char kImportSetup[] =
+    "INSERT INTO setups (id, vehicle_id, parent_id, name, notes, author, values_json, version, created_at, "
+    "updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)";
+
+constexpr char kListTracks[] =
+    "SELECT id, name, notes, conditions_json, targets_json, constraints_json, version, created_at, updated_at "
+    "FROM tracks ORDER BY id";
+constexpr char kGetTrack[] =
+    "SELECT id, name, notes, conditions_json, targets_json, constraints_json, version, created_at, updated_at "
+    "FROM tracks WHERE id = ?1";
+constexpr char kTrackVersion[] = "SELECT version FROM tracks WHERE id = ?1";
+constexpr char kInsertTrack[] =
+    "INSERT INTO tracks (name, notes, conditions_json, targets_json, constraints_json, version, created_at, "
+    "updated_at) VALUES (?1, ?2, ?3, ?4, ?5, 1, ?6, ?6)";
+constexpr char kUpdateTrack[] =
+    "UPDATE tracks SET name = ?1, notes = ?2, conditions_json = ?3, targets_json = ?4, constraints_json = ?5, "
+    "version = version + 1, updated_at = ?6 WHERE id = ?7 AND version = ?8";
+constexpr char kDeleteTrack[] = "DELETE FROM tracks WHERE id = ?1";
+constexpr char kImportTrack[] =
+    "INSERT INTO tracks (id, name, notes, conditions_json, targets_json, constraints_json, version, created_at, "
+    "updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)";
+
+constexpr char kNextRunId[] = "SELECT COALESCE(MAX(id), 0) + 1 FROM runs";
+// References to rows deleted while the run waited in the queue become null instead of failing
+// the whole group commit.
+constexpr char kInsertRun[] =
+    "INSERT INTO runs (id, kind, status, request_json, result_json, duration_s, created_at, vehicle_id, "
+    "vehicle_version, setup_id, setup_version, track_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
+    "(SELECT id FROM vehicles WHERE id = ?8), ?9, (SELECT id FROM setups WHERE id = ?10), ?11, "
+    "(SELECT id FROM tracks WHERE id = ?12))";
+constexpr char kImportRun[] =
+    "INSERT INTO runs (id, kind, status, request_json, result_json, duration_s, created_at, vehicle_id, "
+    "vehicle_version, setup_id, setup_version, track_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)";
+constexpr char kListRuns[] =
+    "SELECT id, kind, status, '', '', duration_s, created_at, vehicle_id, vehicle_version, setup_id, setup_version, "
+    "track_id FROM runs WHERE (?1 IS NULL OR id < ?1) AND (?2 IS NULL OR kind = ?2) AND (?3 IS NULL OR vehicle_id = "
+    "?3) AND (?4 IS NULL OR setup_id = ?4) AND (?5 IS NULL OR track_id = ?5) ORDER BY id DESC LIMIT ?6";
+constexpr char kListRunsFull[] =
+    "SELECT id, kind, status, request_json, result_json, duration_s, created_at, vehicle_id, vehicle_version, "
+    "setup_id, setup_version, track_id FROM runs WHERE (?1 IS NULL OR id < ?1) AND (?2 IS NULL OR kind = ?2) AND "
+    "(?3 IS NULL OR vehicle_id = ?3) AND (?4 IS NULL OR setup_id = ?4) AND (?5 IS NULL OR track_id = ?5) "
+    "ORDER BY id DESC LIMIT ?6";
+constexpr char kAllRuns[] =
+    "SELECT id, kind, status, request_json, result_json, duration_s, created_at, vehicle_id, vehicle_version, "
+    "setup_id, setup_version, track_id FROM runs ORDER BY id";
+constexpr char kGetRun[] =
+    "SELECT id, kind, status, request_json, result_json, duration_s, created_at, vehicle_id, vehicle_version, "
+    "setup_id, setup_version, track_id FROM runs WHERE id = ?1";
+
+constexpr char kDeleteAllRuns[] = "DELETE FROM runs";
+constexpr char kDeleteAllSetups[] = "DELETE FROM setups";
+constexpr char kDeleteAllTracks[] = "DELETE FROM tracks";
+constexpr char kDeleteAllVehicles[] = "DELETE FROM vehicles";
+
+// ---- rows ------------------------------------------------------------------------------------
+
+VehicleRow read_vehicle(const Statement& s) {
+  return VehicleRow{s.integer(0), s.text(1), s.text(2), s.integer(3), s.text(4), s.text(5)};
+}
+
+SetupRow read_setup(const Statement& s) {
+  SetupRow r;
+  r.id = s.integer(0);
+  r.vehicle_id = s.integer(1);
+  r.parent_id = s.optional_integer(2);
+  r.name = s.text(3);
+  r.notes = s.text(4);
+  r.author = s.text(5);
+  r.values_json = s.text(6);
+  r.version = s.integer(7);
+  r.created_at = s.text(8);
+  r.updated_at = s.text(9);
+  return r;
+}
+
+TrackRow read_track(const Statement& s) {
+  TrackRow r;
+  r.id = s.integer(0);
+  r.name = s.text(1);
+  r.notes = s.text(2);
+  r.conditions_json = s.text(3);
+  r.targets_json = s.text(4);
+  r.constraints_json = s.text(5);
+  r.version = s.integer(6);
+  r.created_at = s.text(7);
+  r.updated_at = s.text(8);
+  return r;
+}
+
+RunRow read_run(const Statement& s) {
+  RunRow r;
+  r.id = s.integer(0);
+  r.kind = kind_from_name(s.text(1)).value_or(RunKind::trim);
+  r.status = s.text(2);
+  r.request_json = s.text(3);
+  r.result_json = s.text(4);
+  r.duration_s = s.real(5);
+  r.created_at = s.text(6);
+  r.vehicle_id = s.optional_integer(7);
+  r.vehicle_version = s.optional_integer(8);
+  r.setup_id = s.optional_integer(9);
+  r.setup_version = s.optional_integer(10);
+  r.track_id = s.optional_integer(11);
+  return r;
+}
+
+// Runs a query and collects its rows with `read`.
+template <class Row, class Bind>
+Result<std::vector<Row>> collect(Connection& c, const char* sql, Bind&& bind, Row (*read)(const Statement&)) {
+  auto s = c.prepare(sql);
+  if (!s) return std::unexpected(s.error());
+  bind(*s);
+  std::vector<Row> rows;
+  int rc;
+  while ((rc = s->step()) == SQLITE_ROW) rows.push_back(read(*s));
+  if (rc != SQLITE_DONE) return std::unexpected(detail::sqlite_error(c.handle(), "query failed"));
+  return rows;
+}
+
+// The one row of a query by id, or not_found.
+template <class Row>
+Result<Row> one(Connection& c, const char* sql, Id id, Row (*read)(const Statement&), const char* what) {
+  auto s = c.prepare(sql);
+  if (!s) return std::unexpected(s.error());
+  s->bind(1, id);
+  const int rc = s->step();
+  if (rc == SQLITE_ROW) return read(*s);
+  if (rc == SQLITE_DONE) return std::unexpected(not_found(what, id));
+  return std::unexpected(detail::sqlite_error(c.handle(), "query failed"));
+}
+
+// A single integer of a query with one id parameter; nullopt when there is no row.
+Result<std::optional<std::int64_t>> scalar(Connection& c, const char* sql, Id id) {
+  auto s = c.prepare(sql);
+  if (!s) return std::unexpected(s.error());
+  s->bind(1, id);
+  const int rc = s->step();
+  if (rc == SQLITE_ROW) return std::optional<std::int64_t>(s->integer(0));
+  if (rc == SQLITE_DONE) return std::optional<std::int64_t>();
+  return std::unexpected(detail::sqlite_error(c.handle(), "query failed"));
+}
+
+// After an UPDATE ... WHERE version = ? that changed nothing: which of the two it was.
+Error stale_or_missing(Connection& c, const char* version_sql, const char* what, Id id, std::int64_t expected) {
+  auto v = scalar(c, version_sql, id);
+  if (!v) return v.error();
+  if (!*v) return not_found(what, id);
+  return conflict(what, id, expected, **v);
+}
+
+// Checks an optional expected version before a delete; the row must exist.
+Result<void> check_version(Connection& c, const char* version_sql, const char* what, Id id,
+                           std::optional<std::int64_t> expected) {
+  auto v = scalar(c, version_sql, id);
+  if (!v) return std::unexpected(v.error());
+  if (!*v) return std::unexpected(not_found(what, id));
+  if (expected && **v != *expected) return std::unexpected(conflict(what, id, *expected, **v));
+  return {};
+}
+
+constexpr char kSetupVersion[] = "SELECT version FROM setups WHERE id = ?1";
+
+}  // namespace
+
+struct Database::Impl {
+  std::string path;
+  Options options;
+
+  std::mutex pool_mutex;
+  std::condition_variable pool_cv;
+  std::vector<std::unique_ptr<Connection>> idle;
+  int open_connections = 0;
+  // One writer at a time in this process: SQLite allows one anyway, and waiting here is cheaper
+  // and fairer than its busy handler's sleeps.
+  std::mutex write_mutex;
+
+  // The run log.
+  std::mutex runs_mutex;
+  std::condition_variable work_cv, progress_cv, resume_cv;
+  std::deque<RunRow> queue;
+  Id next_run_id = 1;
+  std::uint64_t enqueued = 0, processed = 0;
+  bool stopping = false, paused = false;
+  std::unique_ptr<Connection> writer_connection;
+  std::thread writer;
+
+  // A connection for the duration of one operation.
+  class Lease {
+   public:
+    Lease(Impl& impl, std::unique_ptr<Connection> c) : impl_(&impl), c_(std::move(c)) {}
+    Lease(Lease&& o) noexcept : impl_(o.impl_), c_(std::move(o.c_)) {}
+    Lease(const Lease&) = delete;
+    ~Lease() {
+      if (!c_) return;
+      std::lock_guard lock(impl_->pool_mutex);
+      impl_->idle.push_back(std::move(c_));
+      impl_->pool_cv.notify_one();
+    }
+    Connection& operator*() { return *c_; }
+
+   private:
+    Impl* impl_;
+    std::unique_ptr<Connection> c_;
+  };
+
+  Result<Lease> acquire() {
+    std::unique_lock lock(pool_mutex);
+    pool_cv.wait(lock, [&] { return !idle.empty() || open_connections < options.max_read_connections; });
+    if (!idle.empty()) {
+      auto c = std::move(idle.back());
+      idle.pop_back();
+      return Lease(*this, std::move(c));
+    }
+    ++open_connections;
+    lock.unlock();
+    auto c = Connection::open(path, options.busy_timeout_ms);
+    if (!c) {
+      lock.lock();
+      --open_connections;
+      pool_cv.notify_one();
+      return std::unexpected(c.error());
+    }
+    return Lease(*this, std::move(*c));
+  }
+
+  // Runs `f(connection)` in a write transaction, committed when f succeeds.
+  template <class F>
+  auto write(F&& f) -> decltype(f(std::declval<Connection&>())) {
+    auto lease = acquire();
+    if (!lease) return std::unexpected(lease.error());
+    std::lock_guard lock(write_mutex);
+    auto tx = Transaction::begin(**lease, Transaction::Mode::write);
+    if (!tx) return std::unexpected(tx.error());
+    auto r = f(**lease);
+    if (!r) return r;
+    if (auto c = tx->commit(); !c) return std::unexpected(c.error());
+    return r;
+  }
+
+  // Runs `f(connection)` on a pooled connection; `consistent` wraps it in a read transaction.
+  template <class F>
+  auto read(F&& f, bool consistent = false) -> decltype(f(std::declval<Connection&>())) {
+    auto lease = acquire();
+    if (!lease) return std::unexpected(lease.error());
+    if (!consistent) return f(**lease);
+    auto tx = Transaction::begin(**lease, Transaction::Mode::read);
+    if (!tx) return std::unexpected(tx.error());
+    auto r = f(**lease);
+    if (!r) return r;
+    if (auto c = tx->commit(); !c) return std::unexpected(c.error());
+    return r;
+  }
+
+  Result<void> insert_runs(const std::vector<RunRow>& batch) {
+    std::lock_guard lock(write_mutex);
+    Connection& c = *writer_connection;
+    auto tx = Transaction::begin(c, Transaction::Mode::write);
+    if (!tx) return std::unexpected(tx.error());
+    for (const RunRow& r : batch) {
+      auto s = c.prepare(kInsertRun);
+      if (!s) return std::unexpected(s.error());
+      s->bind(1, r.id)
+          .bind(2, kind_name(r.kind))
+          .bind(3, r.status)
+          .bind(4, r.request_json)
+          .bind(5, r.result_json)
+          .bind(6, r.duration_s)
+          .bind(7, r.created_at)
+          .bind(8, r.vehicle_id)
+          .bind(9, r.vehicle_version)
+          .bind(10, r.setup_id)
+          .bind(11, r.setup_version)
+          .bind(12, r.track_id);
+      if (auto ok = s->run(); !ok) return ok;
+    }
+    return tx->commit();
+  }
+
+  // Group commit: everything queued while the previous commit was on its way to the disk goes
+  // into the next transaction, so the log keeps up with any request rate at one fsync per batch.
+  void writer_loop() {
+    std::unique_lock lock(runs_mutex);
+    for (;;) {
+      work_cv.wait(lock, [&] { return stopping || !queue.empty(); });
+      if (queue.empty()) break;  // stopping, and everything is written
+      std::vector<RunRow> batch(std::make_move_iterator(queue.begin()), std::make_move_iterator(queue.end()));
+      queue.clear();
+      const std::uint64_t end = processed + batch.size();
+      lock.unlock();
+      auto r = insert_runs(batch);
+      if (!r) {
+        // One retry: a transient failure (a lock held by another process past the busy timeout).
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        r = insert_runs(batch);
+      }
+      if (!r && options.on_background_error)
+        options.on_background_error("storage: " + std::to_string(batch.size()) +
+                                    " run(s) could not be recorded: " + r.error().message);
+      lock.lock();
+      processed = end;
+      progress_cv.notify_all();
+    }
+  }
+
+  Result<void> migrate(Connection& c) {
+    auto current = [&]() -> Result<int> {
+      auto s = c.prepare(kUserVersion);
+      if (!s) return std::unexpected(s.error());
+      if (s->step() != SQLITE_ROW) return std::unexpected(detail::sqlite_error(c.handle(), "cannot read user_version"));
+      return static_cast<int>(s->integer(0));
+    };
+    std::lock_guard lock(write_mutex);
+    auto tx = Transaction::begin(c, Transaction::Mode::write);  // one process migrates at a time
+    if (!tx) return std::unexpected(tx.error());
+    auto v = current();
+    if (!v) return std::unexpected(v.error());
+    const int latest = options.migrations.empty() ? 0 : options.migrations.back().version;
+    if (*v > latest)
+      return std::unexpected(Error{ErrorCode::database,
+                                   "the database '" + path + "' has schema version " + std::to_string(*v) +
+                                       ", newer than this build reads (" + std::to_string(latest) + ")",
+                                   0});
+    if (auto r = tx->commit(); !r) return r;
+    for (const Migration& m : options.migrations) {
+      if (m.version <= *v) continue;
+      auto step = Transaction::begin(c, Transaction::Mode::write);
+      if (!step) return std::unexpected(step.error());
+      auto now = current();  // another process may have migrated meanwhile
+      if (!now) return std::unexpected(now.error());
+      if (*now >= m.version) continue;
+      if (auto r = c.run_script(m.sql); !r) {
+        Error e = r.error();
+        e.message = "migration to schema version " + std::to_string(m.version) + " failed: " + e.message;
+        return std::unexpected(e);
+      }
+      auto after = current();
+      if (!after) return std::unexpected(after.error());
+      if (*after != m.version)
+        return std::unexpected(Error{ErrorCode::database,
+                                     "migration " + std::to_string(m.version) + " did not set user_version to " +
+                                         std::to_string(m.version),
+                                     0});
+      if (auto r = step->commit(); !r) return r;
+    }
+    return {};
+  }
+};
+
+Database::Database(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Database::~Database() {
+  {
+    std::lock_guard lock(impl_->runs_mutex);
+    impl_->stopping = true;
+    impl_->paused = false;
+  }
+  impl_->work_cv.notify_all();
+  impl_->resume_cv.notify_all();
+  if (impl_->writer.joinable()) impl_->writer.join();
+  // Connections close with the Impl; the last one checkpoints the write-ahead log into the file.
+}
+
+const std::string& Database::path() const { return impl_->path; }
+
+Result<std::unique_ptr<Database>> Database::open(const std::string& path, Options options) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->options = std::move(options);
+  if (impl->options.max_read_connections < 1) impl->options.max_read_connections = 1;
+  auto writer = Connection::open(path, impl->options.busy_timeout_ms);
+  if (!writer) return std::unexpected(writer.error());
+  if (auto r = impl->migrate(**writer); !r) return std::unexpected(r.error());
+  {
+    auto next = (*writer)->prepare(kNextRunId);
+    if (!next) return std::unexpected(next.error());
+    if (next->step() != SQLITE_ROW) return std::unexpected(detail::sqlite_error((*writer)->handle(), "cannot read the runs"));
+    impl->next_run_id = next->integer(0);
+  }
+  impl->writer_connection = std::move(*writer);
+  Impl* raw = impl.get();
+  impl->writer = std::thread([raw] { raw->writer_loop(); });
+  return std::unique_ptr<Database>(new Database(std::move(impl)));
+}
+
+Result<int> Database::schema_version() {
+  return impl_->read([](Connection& c) -> Result<int> {
+    auto s = c.prepare(kUserVersion);
+    if (!s) return std::unexpected(s.error());
+    if (s->step() != SQLITE_ROW) return std::unexpected(detail::sqlite_error(c.handle(), "cannot read user_version"));
+    return static_cast<int>(s->integer(0));
+  });
+}
+
+Result<bool> Database::seed_pending() {
+  return impl_->read([](Connection& c) -> Result<bool> {
+    auto s = c.prepare(kSeedPending);
+    if (!s) return std::unexpected(s.error());
+    const int rc = s->step();
+    if (rc == SQLITE_ROW) return s->integer(0) != 0;
+    if (rc == SQLITE_DONE) return false;
+    return std::unexpected(detail::sqlite_error(c.handle(), "cannot read the seed state"));
+  });
+}
+
+// ---- vehicles ---------------------------------------------------------------------------------
+
+Result<std::vector<VehicleRow>> Database::list_vehicles(bool with_documents) {
+  return impl_->read([&](Connection& c) {
+    return collect<VehicleRow>(c, with_documents ? kListVehiclesFull : kListVehicles, [](Statement&) {}, read_vehicle);
+  });
+}
+
+Result<VehicleRow> Database::get_vehicle(Id id) {
+  return impl_->read([&](Connection& c) { return one<VehicleRow>(c, kGetVehicle, id, read_vehicle, "vehicle"); });
+}
+
+Result<std::int64_t> Database::vehicle_version(Id id) {
+  return impl_->read([&](Connection& c) -> Result<std::int64_t> {
+    auto v = scalar(c, kVehicleVersion, id);
+    if (!v) return std::unexpected(v.error());
+    if (!*v) return std::unexpected(not_found("vehicle", id));
+    return **v;
+  });
+}
+
+Result<VehicleRow> Database::create_vehicle(const VehicleFields& f) {
+  return impl_->write([&](Connection& c) -> Result<VehicleRow> {
+    auto s = c.prepare(kInsertVehicle);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, f.name).bind(2, f.document).bind(3, now_iso8601());
+    if (auto r = s->run(); !r) return std::unexpected(r.error());
+    return one<VehicleRow>(c, kGetVehicle, sqlite3_last_insert_rowid(c.handle()), read_vehicle, "vehicle");
+  });
+}
+
+Result<VehicleRow> Database::update_vehicle(Id id, std::int64_t expected_version, const VehicleFields& f) {
+  return impl_->write([&](Connection& c) -> Result<VehicleRow> {
+    auto s = c.prepare(kUpdateVehicle);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, f.name).bind(2, f.document).bind(3, now_iso8601()).bind(4, id).bind(5, expected_version);
+    if (auto r = s->run(); !r) return std::unexpected(r.error());
+    if (c.changes() == 0) return std::unexpected(stale_or_missing(c, kVehicleVersion, "vehicle", id, expected_version));
+    return one<VehicleRow>(c, kGetVehicle, id, read_vehicle, "vehicle");
+  });
+}
+
+Result<void> Database::delete_vehicle(Id id, std::optional<std::int64_t> expected_version) {
+  return impl_->write([&](Connection& c) -> Result<void> {
+    if (auto r = check_version(c, kVehicleVersion, "vehicle", id, expected_version); !r) return r;
+    auto n = scalar(c, kCountSetupsOfVehicle, id);
+    if (!n) return std::unexpected(n.error());
+    if (n->value_or(0) > 0)
+      return std::unexpected(Error{ErrorCode::in_use,
+                                   "vehicle " + std::to_string(id) + " has " + std::to_string(**n) +
+                                       " setup(s); delete them first",
+                                   0});
+    auto s = c.prepare(kDeleteVehicle);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, id);
+    return s->run();
+  });
+}
+
+// ---- setups -----------------------------------------------------------------------------------
+
+Result<std::vector<SetupRow>> Database::list_setups(Id vehicle_id) {
+  return impl_->read(
+      [&](Connection& c) -> Result<std::vector<SetupRow>> {
+        auto v = scalar(c, kVehicleVersion, vehicle_id);
+        if (!v) return std::unexpected(v.error());
+        if (!*v) return std::unexpected(not_found("vehicle", vehicle_id));
+        return collect<SetupRow>(c, kListSetups, [&](Statement& s) { s.bind(1, vehicle_id); }, read_setup);
+      },
+      true);
+}
+
+Result<SetupRow> Database::get_setup(Id id) {
+  return impl_->read([&](Connection& c) { return one<SetupRow>(c, kGetSetup, id, read_setup, "setup"); });
+}
+
+namespace {
+
+// The parent must be a setup of the same vehicle, and (for an existing setup) not the setup itself
+// or one of its descendants: a history is a tree.
+Result<void> check_parent(Connection& c, Id vehicle_id, std::optional<Id> parent_id, std::optional<Id> self) {
+  if (!parent_id) return {};
+  Id at = *parent_id;
+  for (int depth = 0; depth < 100000; ++depth) {
+    auto s = c.prepare(kSetupVehicleAndParent);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, at);
+    const int rc = s->step();
+    if (rc == SQLITE_DONE) {
+      if (at == *parent_id)
+        return std::unexpected(Error{ErrorCode::invalid, "the parent setup " + std::to_string(at) + " does not exist", 0});
+      return {};
+    }
+    if (rc != SQLITE_ROW) return std::unexpected(detail::sqlite_error(c.handle(), "query failed"));
+    if (at == *parent_id && s->integer(0) != vehicle_id)
+      return std::unexpected(Error{ErrorCode::invalid,
+                                   "the parent setup " + std::to_string(at) + " belongs to vehicle " +
+                                       std::to_string(s->integer(0)) + ", not " + std::to_string(vehicle_id),
+                                   0});
+    if (self && at == *self)
+      return std::unexpected(
+          Error{ErrorCode::invalid, "setup " + std::to_string(*self) + " cannot descend from itself", 0});
+    auto next = s->optional_integer(1);
+    if (!next) return {};
+    at = *next;
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<SetupRow> Database::create_setup(Id vehicle_id, const SetupFields& f) {
+  return impl_->write([&](Connection& c) -> Result<SetupRow> {
+    auto v = scalar(c, kVehicleVersion, vehicle_id);
+    if (!v) return std::unexpected(v.error());
+    if (!*v) return std::unexpected(not_found("vehicle", vehicle_id));
+    if (auto r = check_parent(c, vehicle_id, f.parent_id, std::nullopt); !r) return std::unexpected(r.error());
+    auto s = c.prepare(kInsertSetup);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, vehicle_id)
+        .bind(2, f.parent_id)
+        .bind(3, f.name)
+        .bind(4, f.notes)
+        .bind(5, f.author)
+        .bind(6, f.values_json)
+        .bind(7, now_iso8601());
+    if (auto r = s->run(); !r) return std::unexpected(r.error());
+    return one<SetupRow>(c, kGetSetup, sqlite3_last_insert_rowid(c.handle()), read_setup, "setup");
+  });
+}
+
+Result<SetupRow> Database::update_setup(Id id, std::int64_t expected_version, const SetupFields& f) {
+  return impl_->write([&](Connection& c) -> Result<SetupRow> {
+    auto current = one<SetupRow>(c, kGetSetup, id, read_setup, "setup");
+    if (!current) return std::unexpected(current.error());
+    if (current->version != expected_version)
+      return std::unexpected(conflict("setup", id, expected_version, current->version));
+    if (auto r = check_parent(c, current->vehicle_id, f.parent_id, id); !r) return std::unexpected(r.error());
+    auto s = c.prepare(kUpdateSetup);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, f.parent_id)
+        .bind(2, f.name)
+        .bind(3, f.notes)
+        .bind(4, f.author)
+        .bind(5, f.values_json)
+        .bind(6, now_iso8601())
+        .bind(7, id)
+        .bind(8, expected_version);
+    if (auto r = s->run(); !r) return std::unexpected(r.error());
+    if (c.changes() == 0) return std::unexpected(stale_or_missing(c, kSetupVersion, "setup", id, expected_version));
+    return one<SetupRow>(c, kGetSetup, id, read_setup, "setup");
+  });
+}
+
+Result<void> Database::delete_setup(Id id, std::optional<std::int64_t> expected_version) {
+  return impl_->write([&](Connection& c) -> Result<void> {
+    if (auto r = check_version(c, kSetupVersion, "setup", id, expected_version); !r) return r;
+    auto n = scalar(c, kCountChildren, id);
+    if (!n) return std::unexpected(n.error());
+    if (n->value_or(0) > 0)
+      return std::unexpected(Error{ErrorCode::in_use,
+                                   "setup " + std::to_string(id) + " is the parent of " + std::to_string(**n) +
+                                       " setup(s): deleting it would cut their history",
+                                   0});
+    auto s = c.prepare(kDeleteSetup);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, id);
+    return s->run();
+  });
+}
+
+Result<std::vector<SetupRow>> Database::setup_history(Id id) {
+  return impl_->read(
+      [&](Connection& c) -> Result<std::vector<SetupRow>> {
+        std::vector<SetupRow> chain;
+        std::optional<Id> at = id;
+        while (at) {
+          for (const auto& seen : chain)
+            if (seen.id == *at) return chain;  // a cycle: only a hand-edited file has one
+          auto row = one<SetupRow>(c, kGetSetup, *at, read_setup, "setup");
+          if (!row) {
+            if (row.error().code == ErrorCode::not_found && !chain.empty()) return chain;
+            return std::unexpected(row.error());
+          }
+          at = row->parent_id;
+          chain.push_back(std::move(*row));
+        }
+        return chain;
+      },
+      true);
+}
+
+// ---- tracks -----------------------------------------------------------------------------------
+
+Result<std::vector<TrackRow>> Database::list_tracks() {
+  return impl_->read([&](Connection& c) { return collect<TrackRow>(c, kListTracks, [](Statement&) {}, read_track); });
+}
+
+Result<TrackRow> Database::get_track(Id id) {
+  return impl_->read([&](Connection& c) { return one<TrackRow>(c, kGetTrack, id, read_track, "track"); });
+}
+
+Result<TrackRow> Database::create_track(const TrackFields& f) {
+  return impl_->write([&](Connection& c) -> Result<TrackRow> {
+    auto s = c.prepare(kInsertTrack);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, f.name)
+        .bind(2, f.notes)
+        .bind(3, f.conditions_json)
+        .bind(4, f.targets_json)
+        .bind(5, f.constraints_json)
+        .bind(6, now_iso8601());
+    if (auto r = s->run(); !r) return std::unexpected(r.error());
+    return one<TrackRow>(c, kGetTrack, sqlite3_last_insert_rowid(c.handle()), read_track, "track");
+  });
+}
+
+Result<TrackRow> Database::update_track(Id id, std::int64_t expected_version, const TrackFields& f) {
+  return impl_->write([&](Connection& c) -> Result<TrackRow> {
+    auto s = c.prepare(kUpdateTrack);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, f.name)
+        .bind(2, f.notes)
+        .bind(3, f.conditions_json)
+        .bind(4, f.targets_json)
+        .bind(5, f.constraints_json)
+        .bind(6, now_iso8601())
+        .bind(7, id)
+        .bind(8, expected_version);
+    if (auto r = s->run(); !r) return std::unexpected(r.error());
+    if (c.changes() == 0) return std::unexpected(stale_or_missing(c, kTrackVersion, "track", id, expected_version));
+    return one<TrackRow>(c, kGetTrack, id, read_track, "track");
+  });
+}
+
+Result<void> Database::delete_track(Id id, std::optional<std::int64_t> expected_version) {
+  return impl_->write([&](Connection& c) -> Result<void> {
+    if (auto r = check_version(c, kTrackVersion, "track", id, expected_version); !r) return r;
+    auto s = c.prepare(kDeleteTrack);
+    if (!s) return std::unexpected(s.error());
+    s->bind(1, id);
+    return s->run();
+  });
+}
+
+// ---- runs -------------------------------------------------------------------------------------
+
+Id Database::record_run(RunRow run) {
+  std::unique_lock lock(impl_->runs_mutex);
+  impl_->resume_cv.wait(lock, [&] { return !impl_->paused; });
+  run.id = impl_->next_run_id++;
+  if (run.created_at.empty()) run.created_at = now_iso8601();
+  const Id id = run.id;
+  impl_->queue.push_back(std::move(run));
+  ++impl_->enqueued;
+  impl_->work_cv.notify_one();
+  return id;
+}
+
+Result<void> Database::flush_runs() {
+  std::unique_lock lock(impl_->runs_mutex);
+  const std::uint64_t target = impl_->enqueued;
+  impl_->progress_cv.wait(lock, [&] { return impl_->processed >= target; });
+  return {};
+}
+
+Result<std::vector<RunRow>> Database::list_runs(const RunQuery& q) {
+  if (auto f = flush_runs(); !f) return std::unexpected(f.error());
+  return impl_->read([&](Connection& c) {
+    return collect<RunRow>(
+        c, q.with_bodies ? kListRunsFull : kListRuns,
+        [&](Statement& s) {
+          s.bind(1, q.before_id);
+          if (q.kind) s.bind(2, kind_name(*q.kind));
+          else s.bind_null(2);
+          s.bind(3, q.vehicle_id).bind(4, q.setup_id).bind(5, q.track_id).bind(6, static_cast<std::int64_t>(q.limit));
+        },
+        read_run);
+  });
+}
+
+Result<RunRow> Database::get_run(Id id) {
+  if (auto f = flush_runs(); !f) return std::unexpected(f.error());
+  return impl_->read([&](Connection& c) { return one<RunRow>(c, kGetRun, id, read_run, "run"); });
+}
+
+// ---- whole database ---------------------------------------------------------------------------
+
+Result<Snapshot> Database::snapshot() {
+  if (auto f = flush_runs(); !f) return std::unexpected(f.error());
+  return impl_->read(
+      [&](Connection& c) -> Result<Snapshot> {
+        Snapshot snap;
+        auto v = c.prepare(kUserVersion);
+        if (!v) return std::unexpected(v.error());
+        if (v->step() == SQLITE_ROW) snap.schema_version = static_cast<int>(v->integer(0));
+        auto none = [](Statement&) {};
+        auto vehicles = collect<VehicleRow>(c, kListVehiclesFull, none, read_vehicle);
+        if (!vehicles) return std::unexpected(vehicles.error());
+        auto setups = collect<SetupRow>(c, kListAllSetups, none, read_setup);
+        if (!setups) return std::unexpected(setups.error());
+        auto tracks = collect<TrackRow>(c, kListTracks, none, read_track);
+        if (!tracks) return std::unexpected(tracks.error());
+        auto runs = collect<RunRow>(c, kAllRuns, none, read_run);
+        if (!runs) return std::unexpected(runs.error());
+        snap.vehicles = std::move(*vehicles);
+        snap.setups = std::move(*setups);
+        snap.tracks = std::move(*tracks);
+        snap.runs = std::move(*runs);
+        return snap;
+      },
+      true);
+}
+
+Result<void> Database::replace_all(const Snapshot& snap) {
+  // Hold the run log still: nothing queued before is lost, nothing queued during the replace gets
+  // an id the snapshot also uses.
+  {
+    std::unique_lock lock(impl_->runs_mutex);
+    impl_->resume_cv.wait(lock, [&] { return !impl_->paused; });
+    impl_->paused = true;
+    impl_->progress_cv.wait(lock, [&] { return impl_->processed >= impl_->enqueued; });
+  }
+  auto result = impl_->write([&](Connection& c) -> Result<void> {
+    if (auto r = c.run(kDeferForeignKeys); !r) return r;
+    for (const char* sql : {kDeleteAllRuns, kDeleteAllSetups, kDeleteAllTracks, kDeleteAllVehicles})
+      if (auto r = c.run(sql); !r) return r;
+    for (const auto& v : snap.vehicles) {
+      auto s = c.prepare(kImportVehicle);
+      if (!s) return std::unexpected(s.error());
+      s->bind(1, v.id).bind(2, v.name).bind(3, v.document).bind(4, v.version).bind(5, v.created_at).bind(6, v.updated_at);
+      if (auto r = s->run(); !r) return r;
+    }
+    for (const auto& x : snap.setups) {
+      auto s = c.prepare(kImportSetup);
+      if (!s) return std::unexpected(s.error());
+      s->bind(1, x.id)
+          .bind(2, x.vehicle_id)
+          .bind(3, x.parent_id)
+          .bind(4, x.name)
+          .bind(5, x.notes)
+          .bind(6, x.author)
+          .bind(7, x.values_json)
+          .bind(8, x.version)
+          .bind(9, x.created_at)
+          .bind(10, x.updated_at);
+      if (auto r = s->run(); !r) return r;
+    }
+    for (const auto& t : snap.tracks) {
+      auto s = c.prepare(kImportTrack);
+      if (!s) return std::unexpected(s.error());
+      s->bind(1, t.id)
+          .bind(2, t.name)
+          .bind(3, t.notes)
+          .bind(4, t.conditions_json)
+          .bind(5, t.targets_json)
+          .bind(6, t.constraints_json)
+          .bind(7, t.version)
+          .bind(8, t.created_at)
+          .bind(9, t.updated_at);
+      if (auto r = s->run(); !r) return r;
+    }
+    for (const auto& r : snap.runs) {
+      auto s = c.prepare(kImportRun);
+      if (!s) return std::unexpected(s.error());
+      s->bind(1, r.id)
+          .bind(2, kind_name(r.kind))
+          .bind(3, r.status)
+          .bind(4, r.request_json)
+          .bind(5, r.result_json)
+          .bind(6, r.duration_s)
+          .bind(7, r.created_at)
+          .bind(8, r.vehicle_id)
+          .bind(9, r.vehicle_version)
+          .bind(10, r.setup_id)
+          .bind(11, r.setup_version)
+          .bind(12, r.track_id);
+      if (auto ok = s->run(); !ok) return ok;
+    }
+    // Name the broken reference rather than let COMMIT fail with "FOREIGN KEY constraint failed".
+    {
+      auto s = c.prepare(kForeignKeyCheck);
+      if (!s) return std::unexpected(s.error());
+      if (s->step() == SQLITE_ROW)
+        return std::unexpected(Error{ErrorCode::invalid,
+                                     "a row of " + s->text(0) + " (rowid " + std::to_string(s->integer(1)) +
+                                         ") refers to a missing row of " + s->text(2),
+                                     0});
+    }
+    return c.run(kSeedDone);
+  });
+  {
+    std::lock_guard lock(impl_->runs_mutex);
+    if (result) {
+      Id next = 1;
+      for (const auto& r : snap.runs) next = std::max(next, r.id + 1);
+      impl_->next_run_id = next;
+    }
+    impl_->paused = false;
+  }
+  impl_->resume_cv.notify_all();
+  if (!result && result.error().code == ErrorCode::database &&
+      result.error().message.find("constraint") != std::string::npos)
+    result.error().code = ErrorCode::invalid;  // duplicate ids, a CHECK: the snapshot's fault
+  return result;
+}
+
+}  // namespace pitlane::storage

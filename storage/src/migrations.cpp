@@ -1,0 +1,89 @@
+// The schema of the team database, as an ordered list of migrations (PRAGMA user_version).
+#include <array>
+
+#include "pitlane/storage/database.hpp"
+
+namespace pitlane::storage {
+
+namespace {
+
+// Never edit a released migration: add the next one. Ids of vehicles, setups and tracks are
+// AUTOINCREMENT so that a deleted row's id (in a URL, a note) never comes back as another row.
+// Runs are never deleted one by one, and their ids are assigned by the run writer.
+constexpr std::string_view kSchema1 = R"sql(
+CREATE TABLE vehicles (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  name TEXT NOT NULL,
+  document TEXT NOT NULL,
+  version INTEGER NOT NULL CHECK (version >= 1),
+  created_at TEXT NOT NULL,
+  updated_at TEXT NOT NULL
+);
+
+CREATE TABLE setups (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  vehicle_id INTEGER NOT NULL REFERENCES vehicles (id),
+  parent_id INTEGER REFERENCES setups (id),
+  name TEXT NOT NULL,
+  notes TEXT NOT NULL DEFAULT '',
+  author TEXT NOT NULL DEFAULT '',
+  values_json TEXT NOT NULL,
+  version INTEGER NOT NULL CHECK (version >= 1),
+  created_at TEXT NOT NULL,
+  updated_at TEXT NOT NULL,
+  CHECK (parent_id IS NULL OR parent_id <> id)
+);
+CREATE INDEX setups_by_vehicle ON setups (vehicle_id);
+CREATE INDEX setups_by_parent ON setups (parent_id);
+
+CREATE TABLE tracks (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  name TEXT NOT NULL,
+  notes TEXT NOT NULL DEFAULT '',
+  conditions_json TEXT NOT NULL,
+  targets_json TEXT NOT NULL,
+  constraints_json TEXT NOT NULL,
+  version INTEGER NOT NULL CHECK (version >= 1),
+  created_at TEXT NOT NULL,
+  updated_at TEXT NOT NULL
+);
+
+CREATE TABLE runs (
+  id INTEGER PRIMARY KEY,
+  kind TEXT NOT NULL CHECK (kind IN ('trim', 'sweep', 'optimize')),
+  status TEXT NOT NULL,
+  request_json TEXT NOT NULL,
+  result_json TEXT NOT NULL,
+  duration_s REAL NOT NULL,
+  created_at TEXT NOT NULL,
+  vehicle_id INTEGER REFERENCES vehicles (id) ON DELETE SET NULL,
+  vehicle_version INTEGER,
+  setup_id INTEGER REFERENCES setups (id) ON DELETE SET NULL,
+  setup_version INTEGER,
+  track_id INTEGER REFERENCES tracks (id) ON DELETE SET NULL
+);
+CREATE INDEX runs_by_vehicle ON runs (vehicle_id);
+CREATE INDEX runs_by_setup ON runs (setup_id);
+CREATE INDEX runs_by_track ON runs (track_id);
+
+-- 'seed' is 'pending' until the first content is written in one transaction (the server's seed or
+-- an import), so that a crash between creating the file and seeding it seeds on the next start.
+CREATE TABLE meta (
+  key TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
+INSERT INTO meta (key, value) VALUES ('seed', 'pending');
+
+PRAGMA user_version = 1;
+)sql";
+
+constexpr std::array kMigrations = {
+    Migration{1, kSchema1},
+};
+
+}  // namespace
+
+std::span<const Migration> builtin_migrations() { return kMigrations; }
+int latest_schema_version() { return kMigrations.back().version; }
+
+}  // namespace pitlane::storage

@@ -1,0 +1,296 @@
+// Storage unit tests: migrations from an empty file, durability settings, optimistic versions,
+// references, the run log and the all-or-nothing replace.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <array>
+#include <atomic>
+#include <filesystem>
+#include <thread>
+
+#include "pitlane/storage/database.hpp"
+
+namespace {
+
+using namespace pitlane::storage;
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl = (fs::temp_directory_path() / "pitlane-storage-XXXXXX").string();
+    path_ = mkdtemp(tmpl.data());
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string file(const std::string& name) const { return (fs::path(path_) / name).string(); }
+
+ private:
+  std::string path_;
+};
+
+std::unique_ptr<Database> open_ok(const std::string& path, Options options = {}) {
+  auto db = Database::open(path, std::move(options));
+  EXPECT_TRUE(db.has_value()) << (db ? "" : db.error().message);
+  return db ? std::move(*db) : nullptr;
+}
+
+// Reads a pragma through a separate raw connection: what another process would see.
+std::string raw_pragma(const std::string& path, const char* sql) {
+  sqlite3* db = nullptr;
+  sqlite3_open(path.c_str(), &db);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(db, sql, -1, &s, nullptr);
+  std::string out;
+  if (sqlite3_step(s) == SQLITE_ROW) out = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+  sqlite3_finalize(s);
+  sqlite3_close(db);
+  return out;
+}
+
+VehicleFields vehicle(const std::string& name) { return {name, R"({"name":")" + name + R"("})"}; }
+
+RunRow run(RunKind kind, std::optional<Id> setup_id = std::nullopt, Id id = 0) {
+  RunRow r;
+  r.id = id;
+  r.kind = kind;
+  r.status = "ok";
+  r.request_json = "{}";
+  r.result_json = "{}";
+  r.setup_id = setup_id;
+  return r;
+}
+
+RunQuery query(int limit, std::optional<RunKind> kind = std::nullopt, std::optional<Id> before = std::nullopt) {
+  RunQuery q;
+  q.limit = limit;
+  q.kind = kind;
+  q.before_id = before;
+  return q;
+}
+
+TEST(Storage, MigratesAnEmptyFileToTheLatestSchema) {
+  TempDir dir;
+  const auto path = dir.file("team.db");
+  {
+    auto db = open_ok(path);
+    ASSERT_TRUE(db);
+    EXPECT_EQ(db->schema_version().value(), latest_schema_version());
+    EXPECT_TRUE(db->seed_pending().value());
+    EXPECT_TRUE(db->list_vehicles().value().empty());
+  }
+  EXPECT_EQ(raw_pragma(path, "PRAGMA user_version"), std::to_string(latest_schema_version()));
+  EXPECT_EQ(raw_pragma(path, "PRAGMA journal_mode"), "wal");  // persistent in the file
+  // Reopening does not migrate again (the seed marker a migration would re-insert is untouched).
+  auto db = open_ok(path);
+  ASSERT_TRUE(db);
+  ASSERT_TRUE(db->replace_all(Snapshot{}).has_value());
+  db.reset();
+  db = open_ok(path);
+  EXPECT_FALSE(db->seed_pending().value());
+  EXPECT_EQ(db->schema_version().value(), latest_schema_version());
+}
+
+TEST(Storage, AppliesLaterMigrationsInOrderAndRollsBackAFailedOne) {
+  TempDir dir;
+  const auto path = dir.file("m.db");
+  const std::array v1 = {builtin_migrations()[0]};
+  const std::array v3 = {
+      builtin_migrations()[0],
+      Migration{2, "CREATE TABLE b (y INTEGER); PRAGMA user_version = 2;"},
+      Migration{3, "CREATE TABLE c (z INTEGER); INSERT INTO no_such_table VALUES (1); PRAGMA user_version = 3;"},
+  };
+  {
+    Options o;
+    o.migrations = v1;
+    auto db = open_ok(path, o);
+    ASSERT_TRUE(db);
+    EXPECT_EQ(db->schema_version().value(), 1);
+  }
+  {
+    Options o;
+    o.migrations = v3;
+    auto db = Database::open(path, o);
+    ASSERT_FALSE(db.has_value());
+    EXPECT_EQ(db.error().code, ErrorCode::database);
+    EXPECT_NE(db.error().message.find("migration to schema version 3"), std::string::npos) << db.error().message;
+  }
+  // Version 2 committed; version 3 rolled back entirely (table c does not exist).
+  EXPECT_EQ(raw_pragma(path, "PRAGMA user_version"), "2");
+  EXPECT_EQ(raw_pragma(path, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'c'"), "0");
+  EXPECT_EQ(raw_pragma(path, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'b'"), "1");
+}
+
+TEST(Storage, RefusesADatabaseNewerThanThisBuild) {
+  TempDir dir;
+  const auto path = dir.file("new.db");
+  { open_ok(path); }
+  raw_pragma(path, "PRAGMA user_version = 99");
+  auto db = Database::open(path);
+  ASSERT_FALSE(db.has_value());
+  EXPECT_NE(db.error().message.find("newer"), std::string::npos);
+}
+
+TEST(Storage, ForeignKeysAreEnforced) {
+  TempDir dir;
+  auto db = open_ok(dir.file("fk.db"));
+  ASSERT_TRUE(db);
+  // A setup of a missing vehicle is refused by the code, and SQLite would refuse it too.
+  auto s = db->create_setup(42, {std::nullopt, "x", "", "", "{}"});
+  ASSERT_FALSE(s.has_value());
+  EXPECT_EQ(s.error().code, ErrorCode::not_found);
+  Snapshot bad;
+  bad.setups.push_back(SetupRow{1, 42, std::nullopt, "orphan", "", "", "{}", 1, "t", "t"});
+  auto r = db->replace_all(bad);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, ErrorCode::invalid) << r.error().message;
+}
+
+TEST(Storage, VersionsDetectStaleUpdates) {
+  TempDir dir;
+  auto db = open_ok(dir.file("v.db"));
+  ASSERT_TRUE(db);
+  auto v = db->create_vehicle(vehicle("bike")).value();
+  EXPECT_EQ(v.version, 1);
+  EXPECT_FALSE(v.created_at.empty());
+  auto v2 = db->update_vehicle(v.id, 1, vehicle("bike 2"));
+  ASSERT_TRUE(v2.has_value());
+  EXPECT_EQ(v2->version, 2);
+  EXPECT_EQ(v2->name, "bike 2");
+  auto stale = db->update_vehicle(v.id, 1, vehicle("bike 3"));
+  ASSERT_FALSE(stale.has_value());
+  EXPECT_EQ(stale.error().code, ErrorCode::conflict);
+  EXPECT_EQ(stale.error().current_version, 2);
+  EXPECT_EQ(db->get_vehicle(v.id)->name, "bike 2");  // the stale edit changed nothing
+  auto missing = db->update_vehicle(999, 1, vehicle("x"));
+  EXPECT_EQ(missing.error().code, ErrorCode::not_found);
+  auto del = db->delete_vehicle(v.id, 1);
+  EXPECT_EQ(del.error().code, ErrorCode::conflict);
+  EXPECT_TRUE(db->delete_vehicle(v.id, 2).has_value());
+  EXPECT_EQ(db->get_vehicle(v.id).error().code, ErrorCode::not_found);
+  // Ids are not reused after a delete.
+  EXPECT_GT(db->create_vehicle(vehicle("next"))->id, v.id);
+}
+
+TEST(Storage, ConcurrentUpdatesFromOneVersionLetExactlyOneWin) {
+  TempDir dir;
+  auto db = open_ok(dir.file("race.db"));
+  ASSERT_TRUE(db);
+  auto v = db->create_vehicle(vehicle("bike")).value();
+  auto s = db->create_setup(v.id, {std::nullopt, "base", "", "", "{}"}).value();
+  std::atomic<int> won{0}, lost{0};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 8; ++i)
+    threads.emplace_back([&, i] {
+      auto r = db->update_setup(s.id, 1, {std::nullopt, "edit " + std::to_string(i), "", "", "{}"});
+      if (r) ++won;
+      else if (r.error().code == ErrorCode::conflict && r.error().current_version == 2) ++lost;
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(won.load(), 1);
+  EXPECT_EQ(lost.load(), 7);
+}
+
+TEST(Storage, SetupsFormAHistoryThatIsNeverCut) {
+  TempDir dir;
+  auto db = open_ok(dir.file("h.db"));
+  ASSERT_TRUE(db);
+  const Id bike = db->create_vehicle(vehicle("bike"))->id;
+  const Id other = db->create_vehicle(vehicle("other"))->id;
+  const Id a = db->create_setup(bike, {std::nullopt, "a", "", "me", "{}"})->id;
+  const Id b = db->create_setup(bike, {a, "b", "", "me", "{}"})->id;
+  const Id c = db->create_setup(bike, {b, "c", "", "me", "{}"})->id;
+  auto history = db->setup_history(c).value();
+  ASSERT_EQ(history.size(), 3u);
+  EXPECT_EQ(history[0].id, c);
+  EXPECT_EQ(history[1].id, b);
+  EXPECT_EQ(history[2].id, a);
+  // A parent of another vehicle, a missing parent, a cycle: refused.
+  EXPECT_EQ(db->create_setup(other, {a, "x", "", "", "{}"}).error().code, ErrorCode::invalid);
+  EXPECT_EQ(db->create_setup(bike, {777, "x", "", "", "{}"}).error().code, ErrorCode::invalid);
+  EXPECT_EQ(db->update_setup(a, 1, {c, "a", "", "", "{}"}).error().code, ErrorCode::invalid);
+  // Deleting a parent, or a vehicle with setups: in use.
+  EXPECT_EQ(db->delete_setup(b, std::nullopt).error().code, ErrorCode::in_use);
+  EXPECT_EQ(db->delete_vehicle(bike, std::nullopt).error().code, ErrorCode::in_use);
+  EXPECT_TRUE(db->delete_setup(c, std::nullopt).has_value());
+  EXPECT_TRUE(db->delete_setup(b, std::nullopt).has_value());
+  EXPECT_EQ(db->list_setups(bike)->size(), 1u);
+  EXPECT_EQ(db->list_setups(12345).error().code, ErrorCode::not_found);
+}
+
+TEST(Storage, RunsAreRecordedInTheBackgroundAndReadBack) {
+  TempDir dir;
+  const auto path = dir.file("runs.db");
+  Id last = 0;
+  {
+    auto db = open_ok(path);
+    ASSERT_TRUE(db);
+    const Id bike = db->create_vehicle(vehicle("bike"))->id;
+    const Id setup = db->create_setup(bike, {std::nullopt, "s", "", "", "{}"})->id;
+    for (int i = 0; i < 100; ++i) {
+      RunRow r;
+      r.kind = i % 2 ? RunKind::sweep : RunKind::trim;
+      r.status = "ok";
+      r.request_json = "{\"i\":" + std::to_string(i) + "}";
+      r.result_json = "{}";
+      r.duration_s = 1e-4;
+      r.vehicle_id = bike;
+      r.setup_id = i == 99 ? std::optional<Id>(9999) : std::optional<Id>(setup);  // a vanished setup
+      last = db->record_run(r);
+    }
+    auto runs = db->list_runs(query(10)).value();  // reads its writes: flushes first
+    ASSERT_EQ(runs.size(), 10u);
+    EXPECT_EQ(runs[0].id, last);
+    EXPECT_FALSE(runs[0].setup_id.has_value());  // stored as null, not a failed batch
+    EXPECT_TRUE(runs[0].request_json.empty());    // summaries without bodies
+    auto sweeps = db->list_runs(query(1000, RunKind::sweep)).value();
+    EXPECT_EQ(sweeps.size(), 50u);
+    auto page = db->list_runs(query(1000, std::nullopt, last - 9)).value();
+    EXPECT_EQ(page.size(), 90u);
+    EXPECT_EQ(db->get_run(last)->request_json, "{\"i\":99}");
+    // Deleting a setup keeps its runs, without the link.
+    ASSERT_TRUE(db->delete_setup(setup, std::nullopt).has_value());
+    EXPECT_FALSE(db->get_run(last - 1)->setup_id.has_value());
+    // Runs queued just before the close are written by the destructor.
+    for (int i = 0; i < 5; ++i) last = db->record_run(run(RunKind::trim));
+  }
+  auto db = open_ok(path);
+  EXPECT_EQ(db->get_run(last)->status, "ok");
+  EXPECT_GT(db->record_run(run(RunKind::trim)), last);  // ids continue after a restart
+}
+
+TEST(Storage, ReplaceAllIsAllOrNothing) {
+  TempDir dir;
+  auto db = open_ok(dir.file("r.db"));
+  ASSERT_TRUE(db);
+  const Id bike = db->create_vehicle(vehicle("bike"))->id;
+  db->create_setup(bike, {std::nullopt, "s", "", "", "{}"});
+  db->record_run(run(RunKind::trim));
+  auto before = db->snapshot().value();
+  ASSERT_EQ(before.vehicles.size(), 1u);
+  ASSERT_EQ(before.runs.size(), 1u);
+
+  Snapshot bad = before;
+  bad.vehicles.push_back(bad.vehicles[0]);  // a duplicate id
+  auto r = db->replace_all(bad);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, ErrorCode::invalid);
+  auto after = db->snapshot().value();
+  EXPECT_EQ(after.vehicles.size(), 1u);
+  EXPECT_EQ(after.setups.size(), 1u);
+  EXPECT_EQ(after.runs.size(), 1u);
+
+  Snapshot good;
+  good.vehicles.push_back(VehicleRow{10, "imported", "{}", 7, "2020-01-01T00:00:00.000Z", "2020-01-02T00:00:00.000Z"});
+  good.setups.push_back(SetupRow{20, 10, std::nullopt, "root", "", "", "{}", 3, "t", "t"});
+  good.setups.push_back(SetupRow{21, 10, 20, "child", "", "", "{}", 1, "t", "t"});
+  good.runs.push_back(run(RunKind::sweep, 21, 50));
+  ASSERT_TRUE(db->replace_all(good).has_value());
+  auto v = db->get_vehicle(10).value();
+  EXPECT_EQ(v.version, 7);
+  EXPECT_EQ(v.created_at, "2020-01-01T00:00:00.000Z");
+  EXPECT_EQ(db->setup_history(21)->size(), 2u);
+  EXPECT_EQ(db->get_vehicle(bike).error().code, ErrorCode::not_found);
+  EXPECT_EQ(db->record_run(run(RunKind::trim)), 51);
+}
+
+}  // namespace
