@@ -6,6 +6,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${PROJECT_SOURCE
 add_library(pitlane_api
   src/codec.cpp
   src/units.cpp
+  src/optimize_json.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/reference.cpp"
 )
 target_include_directories(pitlane_api PUBLIC include)

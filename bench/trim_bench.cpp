@@ -4,6 +4,11 @@
 
 #include "pitlane/api/codec.hpp"
 #include "pitlane/api/reference.hpp"
+#include "pitlane/api/optimize_json.hpp"
+#include "pitlane/solver/optimize.hpp"
+
+#include <fstream>
+#include <sstream>
 
 namespace {
 
@@ -107,6 +112,25 @@ void BM_Sweep101x101(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Sweep101x101)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The seed paper's four cases (data/cases/), each a full optimisation from the reference setup.
+void BM_PaperCase(benchmark::State& state) {
+  const int k = static_cast<int>(state.range(0));
+  std::ifstream in(std::string(PITLANE_DATA_DIR) + "/cases/case" + std::to_string(k) + ".json");
+  std::stringstream s;
+  s << in.rdbuf();
+  auto doc = api::parse_json(s.str());
+  auto req = api::optimization_request_from_json(*doc, "", {"vehicle", "setup"});
+  const VehicleDescription& v = reference_model().description;
+  int iterations = 0;
+  for (auto _ : state) {
+    auto r = optimize(v, *req);
+    iterations = r->iterations;
+    benchmark::DoNotOptimize(r->independents.data());
+  }
+  state.counters["ipopt_iterations"] = iterations;
+}
+BENCHMARK(BM_PaperCase)->DenseRange(1, 4)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

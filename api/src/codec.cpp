@@ -212,15 +212,18 @@ class Reader {
   std::vector<std::string> unsure_;
 };
 
+// Writes in the schema's order when J is nlohmann::ordered_json (files people read), sorted
+// with nlohmann::json.
+template <class J>
 class Writer {
  public:
-  explicit Writer(json& root) { stack_.push_back(&root); }
+  explicit Writer(J& root) { stack_.push_back(&root); }
   void number(const char* name, double& v, Unit, Check) { (*stack_.back())[name] = v; }
   void integer(const char* name, int& v, Check) { (*stack_.back())[name] = v; }
   void text(const char* name, std::string& v) { (*stack_.back())[name] = v; }
   template <class F>
   void section(const char* name, F&& fn) {
-    json& child = (*stack_.back())[name] = json::object();
+    J& child = (*stack_.back())[name] = J::object();
     stack_.push_back(&child);
     fn();
     stack_.pop_back();
@@ -234,14 +237,22 @@ class Writer {
   }
   void numbers(const char* name, std::vector<double>& v, Unit) { (*stack_.back())[name] = v; }
   void breaks(const char* name, std::vector<RateBreak>& v) {
-    json arr = json::array();
-    for (const auto& b : v) arr.push_back({{"travel", b.travel}, {"stiffness", b.stiffness}});
+    J arr = J::array();
+    for (const auto& b : v) {
+      J e = J::object();
+      e["travel"] = b.travel;
+      e["stiffness"] = b.stiffness;
+      arr.push_back(e);
+    }
     (*stack_.back())[name] = arr;
   }
   void adjustables(const char* name, std::vector<Adjustable>& v) {
-    json arr = json::array();
+    J arr = J::array();
     for (const auto& a : v) {
-      json e = {{"path", a.path}, {"min", a.min}, {"max", a.max}};
+      J e = J::object();
+      e["path"] = a.path;
+      e["min"] = a.min;
+      e["max"] = a.max;
       if (a.step > 0.0) e["step"] = a.step;
       if (!a.values.empty()) e["values"] = a.values;
       if (!a.label.empty()) e["label"] = a.label;
@@ -251,7 +262,7 @@ class Writer {
   }
 
  private:
-  std::vector<json*> stack_;
+  std::vector<J*> stack_;
 };
 
 // "line L, column C" of the 1-based byte position `byte`, for a message a person can act on.
@@ -290,6 +301,7 @@ struct OverflowFinder : nlohmann::json_sax<json> {
     return false;
   }
 };
+
 
 std::vector<Issue> to_pointers(const std::vector<Issue>& issues, std::string_view prefix) {
   std::vector<Issue> out;
@@ -369,9 +381,17 @@ Result<VehicleDescription> vehicle_from_json(const json& doc, std::string_view p
 json vehicle_to_json(const VehicleDescription& vehicle) {
   VehicleDescription copy = vehicle;
   json out = json::object();
-  Writer w(out);
+  Writer<json> w(out);
   visit_vehicle(w, copy);
   return out;
+}
+
+std::string vehicle_to_text(const VehicleDescription& vehicle) {
+  VehicleDescription copy = vehicle;
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  Writer<nlohmann::ordered_json> w(out);
+  visit_vehicle(w, copy);
+  return out.dump(2) + "\n";
 }
 
 Result<Setup> setup_from_json(const json& doc, std::string_view prefix) {

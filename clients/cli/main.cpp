@@ -12,93 +12,18 @@
 #include "pitlane/api/codec.hpp"
 #include "pitlane/api/reference.hpp"
 #include "pitlane/api/units.hpp"
+#include "cli.hpp"
 
 namespace {
 
 using namespace pitlane;
+using namespace pitlane::cli;
 using api::json;
 
-constexpr int kExitOk = 0;
-constexpr int kExitUsage = 1;
-constexpr int kExitRefused = 2;
-
-struct Failure {
-  Error error;
-};
-
-void print_error(const Error& e, bool as_json) {
-  if (as_json) {
-    std::cout << api::error_to_json(e).dump(2) << "\n";
-    return;
-  }
-  std::cerr << "pitlane: " << e.message << "\n";
-  for (const auto& i : e.issues) std::cerr << "  " << (i.path.empty() ? "" : i.path + ": ") << i.message << "\n";
-}
-
-Result<std::string> read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail("cannot_read_file", "cannot read '" + path + "'");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 Result<Model> load_model(const std::string& vehicle_path, const std::string& setup_path) {
-  std::string text;
-  if (vehicle_path.empty()) {
-    text = std::string(api::reference_vehicle_json());
-  } else {
-    auto t = read_file(vehicle_path);
-    if (!t) return std::unexpected(t.error());
-    text = *t;
-  }
-  auto doc = api::parse_json(text);
-  if (!doc) {
-    Error e = doc.error();
-    e.message = (vehicle_path.empty() ? "the reference vehicle" : "'" + vehicle_path + "'") + std::string(": ") + e.message;
-    return std::unexpected(e);
-  }
-  auto vehicle = api::vehicle_from_json(*doc);
-  if (!vehicle) {
-    Error e = vehicle.error();
-    if (!vehicle_path.empty()) e.message = "'" + vehicle_path + "': " + e.message;
-    return std::unexpected(e);
-  }
-  VehicleDescription v = *vehicle;
-  Setup overrides;
-  if (!setup_path.empty()) {
-    auto st = read_file(setup_path);
-    if (!st) return std::unexpected(st.error());
-    auto sdoc = api::parse_json(*st);
-    if (!sdoc) {
-      Error e = sdoc.error();
-      e.message = "'" + setup_path + "': " + e.message;
-      return std::unexpected(e);
-    }
-    auto setup = api::setup_from_json(*sdoc);
-    if (!setup) return std::unexpected(setup.error());
-    overrides = *setup;
-    const std::string ptr = sdoc->contains("values") ? "/values" : "";
-    auto applied = api::apply_setup_json(v, *setup, ptr);
-    if (!applied) {
-      Error e = applied.error();
-      e.message = "'" + setup_path + "': " + e.message;
-      return std::unexpected(e);
-    }
-    v = *applied;
-  }
-  auto model = build_model(v);
-  if (!model) {
-    // A value the setup set is the setup's fault: point into the setup file, not the vehicle.
-    Error e = model.error();
-    for (auto& i : e.issues) {
-      const bool from_setup = overrides.count(i.path) > 0;
-      i.path = from_setup ? "/values/" + i.path : api::pointer_from_path(i.path);
-    }
-    if (!overrides.empty()) e.message = "with the setup applied, " + e.message;
-    return std::unexpected(e);
-  }
-  return model;
+  auto v = cli::load_vehicle(vehicle_path, setup_path);
+  if (!v) return std::unexpected(v.error());
+  return cli::build(v->vehicle, v->overrides);
 }
 
 struct ConditionArgs {
@@ -218,11 +143,23 @@ int main(int argc, char** argv) {
   fmt_group->add_flag("--json", as_json, "JSON {\"trims\": [...]} (SI units)");
   fmt_group->require_option(0, 1);
 
+  std::string request_path, write_path;
+  CLI::App* optimize = app.add_subcommand("optimize", "find the setup that reaches target trims (Ipopt)");
+  optimize->add_option("--request", request_path, "optimisation request JSON (see data/cases/)")->required();
+  optimize->add_flag("--json", as_json, "print the result as JSON (SI units)");
+  CLI::App* calibrate = app.add_subcommand("calibrate", "fit model parameters to measured trims");
+  calibrate->add_option("--request", request_path, "calibration request JSON (see data/calibration/)")->required();
+  calibrate->add_option("--write", write_path, "write the calibrated vehicle to this file");
+  calibrate->add_flag("--json", as_json, "print the result as JSON (SI units)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kExitOk : kExitUsage;
   }
+
+  if (optimize->parsed() || calibrate->parsed())
+    return run_optimize(request_path, as_json, calibrate->parsed(), write_path);
 
   auto model = load_model(vehicle_path, setup_path);
   if (!model) {

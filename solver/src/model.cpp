@@ -151,7 +151,7 @@ Model basic_model(const VehicleDescription& v) {
 
 // Solves the rear geometry for the swingarm angle at full extension and checks that the linkage
 // closes over the whole shock stroke. Adds issues on failure.
-void rear_setup(Model& m, std::vector<Issue>& issues) {
+void rear_setup(Model& m, std::vector<Issue>& issues, double hint = std::nan("")) {
   const VehicleDescription& v = m.description;
   const Shock& sh = v.shock;
   if (sh.mount == ShockMount::curve) {
@@ -181,37 +181,43 @@ void rear_setup(Model& m, std::vector<Issue>& issues) {
       return;
     }
   }
-  // Scan the swingarm angle for the full-extension root of L(theta) = extended length, with the
-  // shock shortening as the axle rises (dL/dtheta < 0).
   auto length_at = [&](double th, bool& ok) {
     const auto g = suspension::rear_geometry(m, th);
     ok = g.ok && std::isfinite(g.shock_length);
     return g.shock_length;
   };
-  double best = std::nan("");
-  const int n = 400;
-  const double lo = -1.2, hi = 1.2;
-  double prev_th = lo;
-  bool prev_ok = false;
-  double prev_f = 0.0;
-  for (int i = 0; i <= n; ++i) {
-    const double th = lo + (hi - lo) * i / n;
-    bool ok = false;
-    const double f = length_at(th, ok) - sh.length;
-    if (ok && prev_ok && prev_f > 0.0 && f <= 0.0) {
-      double a = prev_th, b = th;
-      for (int k = 0; k < 80; ++k) {
-        const double mid = 0.5 * (a + b);
-        bool okm = false;
-        const double fm = length_at(mid, okm) - sh.length;
-        if (fm > 0.0) a = mid; else b = mid;
-      }
-      const double root = 0.5 * (a + b);
-      if (std::isnan(best) || std::abs(root) < std::abs(best)) best = root;
+  // Newton on L(theta) = target from a start, with the analytic dL/dtheta; NaN when it fails.
+  auto newton_root = [&](double th, double target) {
+    for (int k = 0; k < 30; ++k) {
+      const auto g = suspension::rear_geometry(m, th);
+      if (!g.ok || !std::isfinite(g.shock_length) || !(g.dlength_dangle < 0.0)) return std::nan("");
+      const double f = g.shock_length - target;
+      if (std::abs(f) < 1e-13) return th;
+      th -= std::clamp(f / g.dlength_dangle, -0.1, 0.1);
     }
-    prev_th = th;
-    prev_ok = ok;
-    prev_f = f;
+    return std::nan("");
+  };
+  double best = std::isfinite(hint) ? newton_root(hint, sh.length) : std::nan("");
+  if (std::isnan(best)) {
+    // Scan the swingarm angle for the full-extension root of L(theta) = extended length, with the
+    // shock shortening as the axle rises (dL/dtheta < 0); the root nearest horizontal.
+    const int n = 400;
+    const double lo = -1.2, hi = 1.2;
+    double prev_th = lo;
+    bool prev_ok = false;
+    double prev_f = 0.0;
+    for (int i = 0; i <= n; ++i) {
+      const double th = lo + (hi - lo) * i / n;
+      bool ok = false;
+      const double f = length_at(th, ok) - sh.length;
+      if (ok && prev_ok && prev_f > 0.0 && f <= 0.0) {
+        const double root = newton_root(0.5 * (prev_th + th), sh.length);
+        if (std::isfinite(root) && (std::isnan(best) || std::abs(root) < std::abs(best))) best = root;
+      }
+      prev_th = th;
+      prev_ok = ok;
+      prev_f = f;
+    }
   }
   const std::string where = sh.mount == ShockMount::direct ? "shock.length" : "rear_linkage.rod_length";
   if (std::isnan(best)) {
@@ -220,15 +226,22 @@ void rear_setup(Model& m, std::vector<Issue>& issues) {
     return;
   }
   m.swingarm_angle_extended = best;
-  // The whole stroke must be reachable: walk up from full extension until the stroke is used.
-  double th = best;
+  // The whole stroke must be reachable: the angle where it is used up, and the linkage closing at
+  // every sample between.
+  const auto g0 = suspension::rear_geometry(m, best);
+  double full = newton_root(best - sh.stroke / g0.dlength_dangle, sh.length - sh.stroke);
   bool ok = true;
-  for (int i = 0; i < 2000; ++i) {
-    th += 0.0005;
-    const double len = length_at(th, ok);
-    if (!ok) break;
-    if (sh.length - len >= sh.stroke) break;
+  if (!(std::isfinite(full) && full > best)) {
+    // Newton did not get there: march up in small steps until the stroke is used or the linkage locks.
+    full = best;
+    for (int i = 0; i < 1200; ++i) {
+      full += 0.001;
+      const double len = length_at(full, ok);
+      if (!ok || sh.length - len >= sh.stroke) break;
+    }
   }
+  for (int i = 1; ok && i <= 32; ++i) length_at(best + (full - best) * i / 32.0, ok);
+  if (ok) ok = sh.length - length_at(full, ok) >= sh.stroke - 1e-9;
   if (!ok)
     issues.push_back({where, "the linkage locks before the shock has used its stroke of " + fmt_num(sh.stroke) + " m"});
 }
@@ -352,10 +365,14 @@ std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
   }
   if (v.transmission.pinion_teeth < 8 || v.transmission.sprocket_teeth < 8)
     issues.push_back({"transmission", "pinion and sprocket need at least 8 teeth"});
+  VehicleDescription lookup = v;
+  const auto reg = registry(lookup);
   for (size_t i = 0; i < v.adjustables.size(); ++i) {
     const Adjustable& a = v.adjustables[i];
     const std::string p = "adjustables." + std::to_string(i);
-    auto value = get_parameter(v, a.path);
+    std::optional<double> value;
+    if (auto it = reg.find(a.path); it != reg.end())
+      value = it->second.number ? *it->second.number : static_cast<double>(*it->second.integer);
     if (!value) {
       issues.push_back({p + ".path", "'" + a.path + "' is not a numeric parameter of this vehicle"});
       continue;
@@ -378,6 +395,14 @@ std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
     issues.push_back({"transmission.pinion_x", "the pinion overlaps the rear sprocket"});
   rear_setup(m, issues);
   return issues;
+}
+
+Result<Model> rebuild_model(const Model& previous, const VehicleDescription& vehicle) {
+  Model m = basic_model(vehicle);
+  std::vector<Issue> issues;
+  rear_setup(m, issues, previous.swingarm_angle_extended);
+  if (!issues.empty()) return fail("invalid_vehicle", issues[0].message, std::move(issues));
+  return m;
 }
 
 Result<Model> build_model(const VehicleDescription& vehicle) {

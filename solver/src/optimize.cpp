@@ -20,6 +20,7 @@
 #include <set>
 
 #include "pitlane/solver/sensitivity.hpp"
+#include "promote.hpp"
 
 namespace pitlane {
 
@@ -48,9 +49,16 @@ struct Measure {
 // Trims and their gradients at a point of parameter space, cached on the point.
 class Evaluator {
  public:
-  Evaluator(const VehicleDescription& base, const std::vector<Condition>& conditions, std::vector<std::string> paths,
+  Evaluator(const Model& base, const std::vector<Condition>& conditions, std::vector<std::string> paths,
             std::vector<Measure> measures)
-      : base_(base), conditions_(conditions), paths_(std::move(paths)), measures_(std::move(measures)) {}
+      : base_model_(base), vehicle_(base.description), conditions_(conditions), paths_(std::move(paths)),
+        measures_(std::move(measures)) {
+    for (const auto& p : paths_) {
+      promote::Finder<double> finder{{}, p};
+      visit_vehicle(finder, vehicle_);
+      slots_.push_back(finder.found);  // the request was validated: every path is a number
+    }
+  }
 
   // Trims at p (and d measure / d p with `gradients`); false when the vehicle is invalid there or
   // any trim fails.
@@ -60,10 +68,8 @@ class Evaluator {
     have_ = true;
     have_grad_ = false;
     ok_ = false;
-    VehicleDescription v = base_;
-    for (size_t j = 0; j < paths_.size(); ++j)
-      if (!set_parameter(v, paths_[j], p[j])) return false;
-    auto model = build_model(v);
+    for (size_t j = 0; j < paths_.size(); ++j) *slots_[j] = p[j];
+    auto model = rebuild_model(base_model_, vehicle_);
     if (!model) return false;
     model_ = std::move(*model);
     trims_.resize(conditions_.size());
@@ -103,7 +109,9 @@ class Evaluator {
     return true;
   }
 
-  VehicleDescription base_;
+  Model base_model_;
+  VehicleDescription vehicle_;
+  std::vector<double*> slots_;
   std::vector<Condition> conditions_;
   std::vector<std::string> paths_;
   std::vector<Measure> measures_;
@@ -360,8 +368,9 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       issues.push_back({p, "min must be smaller than max"});
       continue;
     }
+    const Adjustable* adj = find_adjustable(base, ind.path);
     if (req.mode == SetupMode::pit_lane) {
-      const Adjustable* a = find_adjustable(base, ind.path);
+      const Adjustable* a = adj;
       if (!a) {
         issues.push_back({p + ".path", "'" + ind.path + "' is not an adjustable of this vehicle (pit-lane mode)"});
         continue;
@@ -417,15 +426,25 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   if (!issues.empty()) return fail("invalid_request", "the optimisation request has " + std::to_string(issues.size()) + " problem(s)", std::move(issues));
 
   for (size_t j = 0; j < paths.size(); ++j) (void)set_parameter(base, paths[j], p0[j]);
-  Evaluator ev(base, req.conditions, paths, measures);
+  // The vehicle must be valid at the start and at each independent's bounds (each value checked on
+  // its own); between, the optimiser only rebuilds the geometry.
+  auto base_model = build_model(base);
+  if (!base_model) return std::unexpected(base_model.error());
+  for (size_t j = 0; j < paths.size(); ++j)
+    for (double bound : {lower[j], upper[j]}) {
+      VehicleDescription probe = base;
+      (void)set_parameter(probe, paths[j], bound);
+      for (const auto& e : validate_fields(probe))
+        issues.push_back({"independents." + std::to_string(j), "at " + fmt(bound) + ", " + e.path + " " + e.message});
+    }
+  if (!issues.empty()) return fail("invalid_request", "an independent's bounds make the vehicle invalid", std::move(issues));
+  Evaluator ev(*base_model, req.conditions, paths, measures);
   OptimizationResult res;
   if (!ev.evaluate(p0, true)) {
-    auto model = build_model(base);
-    if (!model) return std::unexpected(model.error());
     res.status = OptimizationStatus::trim_failed;
     res.message = "the starting setup has no equilibrium at every condition";
     for (const auto& c : req.conditions) {
-      res.trims_before.push_back(solve_trim(*model, c));
+      res.trims_before.push_back(solve_trim(*base_model, c));
       if (!res.trims_before.back().ok()) res.message = res.trims_before.back().message;
     }
     res.time = std::chrono::duration<double>(Clock::now() - started).count();
@@ -517,29 +536,38 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   std::vector<std::vector<double>> choices(paths.size());
   for (size_t j = 0; j < paths.size(); ++j) {
     const Independent& ind = req.independents[j];
+    // The hardware's grid: the request's, else the vehicle's adjustable (its grid starts at its min).
     Adjustable a;
     a.min = ind.min;
     a.max = ind.max;
     a.step = ind.step;
     a.values = ind.values;
-    if (ind.step <= 0.0 && ind.values.empty()) {
+    if (ind.step <= 0.0 && ind.values.empty())
+      if (const Adjustable* adj = find_adjustable(base, ind.path)) {
+        a = *adj;
+        a.min = std::max(adj->min, ind.min - std::fmod(ind.min - adj->min, adj->step > 0 ? adj->step : 1.0));
+      }
+    if (a.step <= 0.0 && a.values.empty()) {
       choices[j] = {p_opt[j]};
       continue;
     }
     const double near = nearest_settable(a, p_opt[j]);
     double other = near;
-    if (!ind.values.empty()) {
+    if (!a.values.empty()) {
       double best = std::numeric_limits<double>::infinity();
-      for (double v : ind.values)
+      for (double v : a.values)
         if (v != near && std::abs(v - p_opt[j]) < best && (v - p_opt[j]) * (near - p_opt[j]) <= 0.0) {
           best = std::abs(v - p_opt[j]);
           other = v;
         }
     } else {
-      other = near + (p_opt[j] >= near ? ind.step : -ind.step);
-      if (other < ind.min - 1e-12 || other > ind.max + 1e-12) other = near;
+      other = near + (p_opt[j] >= near ? a.step : -a.step);
     }
-    choices[j] = other == near ? std::vector<double>{near} : std::vector<double>{near, other};
+    auto inside = [&](double v) { return v >= ind.min - 1e-12 && v <= ind.max + 1e-12; };
+    choices[j].clear();
+    if (inside(near)) choices[j].push_back(near);
+    if (other != near && inside(other)) choices[j].push_back(other);
+    if (choices[j].empty()) choices[j] = {p_opt[j]};  // no settable value inside the bounds
   }
   size_t combos = 1;
   for (const auto& c : choices) combos *= c.size();

@@ -23,6 +23,8 @@ Result<json> parse_json(std::string_view text);
 // (relative to the document, under `prefix` when the vehicle is nested in a request).
 Result<VehicleDescription> vehicle_from_json(const json& doc, std::string_view prefix = "");
 json vehicle_to_json(const VehicleDescription& vehicle);
+// The vehicle as a file people read: indented, fields in the schema's order.
+std::string vehicle_to_text(const VehicleDescription& vehicle);
 
 // A setup document: {"values": {path: number}} (name, notes and the like are allowed beside it)
 // or a plain {path: number} object. Only reads the values; apply_setup checks them.

@@ -68,6 +68,10 @@ std::vector<Issue> validate_fields(const VehicleDescription& vehicle);
 
 // Validates and builds. Errors: "invalid_vehicle" with the issues.
 Result<Model> build_model(const VehicleDescription& vehicle);
+// Builds a vehicle that differs from a validated model's in a few values within checked bounds
+// (an optimiser's step): re-derives everything and re-solves the rear geometry from the previous
+// full-extension angle, checking only that geometry. Much cheaper than build_model.
+Result<Model> rebuild_model(const Model& previous, const VehicleDescription& vehicle);
 
 // Numeric parameter paths of a description ("fork.spring.preload", "shock.stroke", ...).
 struct ParameterInfo {

@@ -1,0 +1,19 @@
+// JSON of optimisation requests and results (the CLI's and the API's): SI units, pointers on errors.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string_view>
+
+#include "pitlane/solver/optimize.hpp"
+
+namespace pitlane::api {
+
+// The request's optimisation part: conditions, independents, targets, constraints, hold, mode,
+// time_limit, max_iterations. The vehicle and setup are read by the caller (file, inline, or by
+// id). Unknown keys are refused. Errors: "invalid_request" with JSON pointers.
+Result<OptimizationRequest> optimization_request_from_json(const nlohmann::json& doc, std::string_view prefix = "",
+                                                           const std::vector<std::string>& allowed_extra = {});
+
+nlohmann::json optimization_result_to_json(const OptimizationResult& result);
+
+}  // namespace pitlane::api

@@ -1,0 +1,180 @@
+// Reading optimisation requests and writing their results as JSON.
+#include "pitlane/api/optimize_json.hpp"
+
+#include <cmath>
+#include <set>
+
+#include "pitlane/api/codec.hpp"
+
+namespace pitlane::api {
+
+namespace {
+
+struct Reader {
+  std::vector<Issue>& issues;
+
+  bool object(const json& j, const std::string& ptr, const std::set<std::string>& known) {
+    if (!j.is_object()) {
+      issues.push_back({ptr, "must be an object"});
+      return false;
+    }
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (!known.count(it.key())) issues.push_back({ptr + "/" + it.key(), "is not a known field here (a typo?)"});
+    return true;
+  }
+  std::string text(const json& j, const std::string& ptr, const char* key, bool required = true) {
+    auto it = j.find(key);
+    if (it == j.end()) {
+      if (required) issues.push_back({ptr + "/" + key, "is missing"});
+      return {};
+    }
+    if (!it->is_string()) {
+      issues.push_back({ptr + "/" + key, "must be a string"});
+      return {};
+    }
+    return it->get<std::string>();
+  }
+  double number(const json& j, const std::string& ptr, const char* key, double fallback, bool required = false) {
+    auto it = j.find(key);
+    if (it == j.end()) {
+      if (required) issues.push_back({ptr + "/" + key, "is missing"});
+      return fallback;
+    }
+    if (!it->is_number()) {
+      issues.push_back({ptr + "/" + key, "must be a number"});
+      return fallback;
+    }
+    return it->get<double>();
+  }
+  const json* array(const json& j, const std::string& ptr, const char* key, bool required) {
+    auto it = j.find(key);
+    if (it == j.end()) {
+      if (required) issues.push_back({ptr + "/" + key, "is missing"});
+      return nullptr;
+    }
+    if (!it->is_array()) {
+      issues.push_back({ptr + "/" + key, "must be an array"});
+      return nullptr;
+    }
+    return &*it;
+  }
+};
+
+}  // namespace
+
+Result<OptimizationRequest> optimization_request_from_json(const json& doc, std::string_view prefix,
+                                                           const std::vector<std::string>& allowed_extra) {
+  std::vector<Issue> issues;
+  Reader r{issues};
+  const std::string base(prefix);
+  std::set<std::string> known = {"conditions", "independents", "targets", "constraints", "hold", "mode",
+                                 "time_limit", "max_iterations", "name", "notes", "purpose"};
+  for (const auto& k : allowed_extra) known.insert(k);
+  OptimizationRequest req;
+  if (!r.object(doc, base, known)) return fail("invalid_request", "an optimisation request must be a JSON object", issues);
+  if (const json* cs = r.array(doc, base, "conditions", true))
+    for (size_t i = 0; i < cs->size(); ++i) {
+      auto c = condition_from_json((*cs)[i], base + "/conditions/" + std::to_string(i));
+      if (c) req.conditions.push_back(*c);
+      else issues.insert(issues.end(), c.error().issues.begin(), c.error().issues.end());
+    }
+  if (const json* is = r.array(doc, base, "independents", true))
+    for (size_t i = 0; i < is->size(); ++i) {
+      const json& e = (*is)[i];
+      const std::string p = base + "/independents/" + std::to_string(i);
+      if (!r.object(e, p, {"path", "min", "max", "initial", "step", "values", "label"})) continue;
+      Independent ind;
+      ind.path = r.text(e, p, "path");
+      ind.min = r.number(e, p, "min", 0.0, true);
+      ind.max = r.number(e, p, "max", 0.0, true);
+      ind.initial = r.number(e, p, "initial", std::nan(""));
+      ind.step = r.number(e, p, "step", 0.0);
+      if (const json* vs = r.array(e, p, "values", false))
+        for (size_t k = 0; k < vs->size(); ++k) {
+          if ((*vs)[k].is_number()) ind.values.push_back((*vs)[k].get<double>());
+          else issues.push_back({p + "/values/" + std::to_string(k), "must be a number"});
+        }
+      req.independents.push_back(ind);
+    }
+  if (const json* ts = r.array(doc, base, "targets", false))
+    for (size_t i = 0; i < ts->size(); ++i) {
+      const json& e = (*ts)[i];
+      const std::string p = base + "/targets/" + std::to_string(i);
+      if (!r.object(e, p, {"condition", "quantity", "value", "weight", "tolerance"})) continue;
+      Target t;
+      t.condition = r.text(e, p, "condition");
+      t.quantity = r.text(e, p, "quantity");
+      t.value = r.number(e, p, "value", 0.0, true);
+      t.weight = r.number(e, p, "weight", 1.0);
+      t.tolerance = r.number(e, p, "tolerance", 0.0);
+      req.targets.push_back(t);
+    }
+  if (const json* cs = r.array(doc, base, "constraints", false))
+    for (size_t i = 0; i < cs->size(); ++i) {
+      const json& e = (*cs)[i];
+      const std::string p = base + "/constraints/" + std::to_string(i);
+      if (!r.object(e, p, {"condition", "quantity", "min", "max"})) continue;
+      Constraint c;
+      c.condition = r.text(e, p, "condition");
+      c.quantity = r.text(e, p, "quantity");
+      c.min = r.number(e, p, "min", -std::numeric_limits<double>::infinity());
+      c.max = r.number(e, p, "max", std::numeric_limits<double>::infinity());
+      req.constraints.push_back(c);
+    }
+  if (const json* hs = r.array(doc, base, "hold", false))
+    for (size_t i = 0; i < hs->size(); ++i) {
+      const json& e = (*hs)[i];
+      const std::string p = base + "/hold/" + std::to_string(i);
+      if (!r.object(e, p, {"condition", "quantity"})) continue;
+      req.hold.push_back({r.text(e, p, "condition"), r.text(e, p, "quantity")});
+    }
+  const std::string mode = doc.contains("mode") ? r.text(doc, base, "mode") : "pit_lane";
+  if (mode == "development") req.mode = SetupMode::development;
+  else if (mode != "pit_lane") issues.push_back({base + "/mode", "must be \"pit_lane\" or \"development\""});
+  req.time_limit = r.number(doc, base, "time_limit", 2.0);
+  const double it = r.number(doc, base, "max_iterations", 200.0);
+  if (it != std::floor(it) || it < 1 || it > 100000) issues.push_back({base + "/max_iterations", "must be a whole number from 1 to 100000"});
+  req.max_iterations = static_cast<int>(std::clamp(it, 1.0, 100000.0));
+  if (!issues.empty()) return fail("invalid_request", "the optimisation request has " + std::to_string(issues.size()) + " problem(s)", issues);
+  return req;
+}
+
+json optimization_result_to_json(const OptimizationResult& r) {
+  auto measure = [](const MeasureResult& m, bool target, bool constraint) {
+    json j = {{"condition", m.condition}, {"quantity", m.quantity}, {"initial", m.initial}, {"achieved", m.achieved_settable},
+              {"achieved_continuous", m.achieved}, {"satisfied", m.satisfied}};
+    if (target) j["value"] = m.value;
+    if (constraint) {
+      if (std::isfinite(m.min)) j["min"] = m.min;
+      if (std::isfinite(m.max)) j["max"] = m.max;
+    }
+    if (!target && !constraint) j["value"] = m.value;
+    return j;
+  };
+  json ind = json::array(), tg = json::array(), cs = json::array(), hs = json::array(), sens = json::array();
+  for (const auto& i : r.independents)
+    ind.push_back({{"path", i.path}, {"initial", i.initial}, {"optimized", i.optimized}, {"settable", i.settable}});
+  for (const auto& t : r.targets) tg.push_back(measure(t, true, false));
+  for (const auto& c : r.constraints) cs.push_back(measure(c, false, true));
+  for (const auto& h : r.holds) hs.push_back(measure(h, false, false));
+  for (const auto& s : r.sensitivities)
+    sens.push_back({{"condition", s.condition}, {"quantity", s.quantity}, {"path", s.path}, {"value", s.value}});
+  json before = json::array(), after = json::array(), cont = json::array();
+  for (const auto& t : r.trims_before) before.push_back(trim_to_json(t));
+  for (const auto& t : r.trims_after) after.push_back(trim_to_json(t));
+  for (const auto& t : r.trims_after_continuous) cont.push_back(trim_to_json(t));
+  return {{"status", std::string(status_code(r.status))},
+          {"message", r.message},
+          {"independents", ind},
+          {"targets", tg},
+          {"constraints", cs},
+          {"holds", hs},
+          {"trims_before", before},
+          {"trims_after", after},
+          {"trims_after_continuous", cont},
+          {"sensitivities", sens},
+          {"iterations", r.iterations},
+          {"time", r.time}};
+}
+
+}  // namespace pitlane::api
