@@ -75,7 +75,11 @@ class Evaluator {
     trims_.resize(conditions_.size());
     for (size_t i = 0; i < conditions_.size(); ++i) {
       const TrimState* warm = warm_.size() == conditions_.size() ? &warm_[i] : nullptr;
-      trims_[i] = solve_trim(model_, conditions_[i], {}, warm);
+      // Tighter than a single trim needs: the optimiser differences and line-searches these
+      // values, and a warm start already within 1e-9 would otherwise not move at all.
+      TrimOptions opt;
+      opt.tolerance = 1e-12;
+      trims_[i] = solve_trim(model_, conditions_[i], opt, warm);
       if (!trims_[i].ok()) return false;
     }
     warm_.resize(conditions_.size());
@@ -299,6 +303,7 @@ Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const Optimizatio
   app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
   app->Options()->SetIntegerValue("max_iter", req.max_iterations);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
+  app->Options()->SetStringValue("option_file_name", "");  // no stray ipopt.opt from the working directory
   if (req.derivative_test) {
     app->Options()->SetStringValue("derivative_test", "first-order");
     app->Options()->SetNumericValue("derivative_test_tol", 1e-5);
@@ -479,9 +484,10 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     const auto& k = req.constraints[c];
     setup.cmin.push_back(k.min);
     setup.cmax.push_back(k.max);
+    // Scaled by the quantity's own size, never by a bound (a bound of -1e9 meaning 'none' must not
+    // make the constraint's violation look tiny).
     const double v = initial_values[req.targets.size() + req.hold.size() + c];
-    const double bound = std::max(std::isfinite(k.min) ? std::abs(k.min) : 0.0, std::isfinite(k.max) ? std::abs(k.max) : 0.0);
-    setup.scale.push_back(std::max({std::abs(v), bound, 1e-3}));
+    setup.scale.push_back(std::max(std::abs(v), 1e-3));
   }
 
   // Phase A when the targets may be reachable; Phase B when they are not (or overdetermine).

@@ -1,0 +1,203 @@
+// The setup optimiser: recovery of a known setup, the paper's cases, bounds, unreachable targets,
+// constraints and holds, snapping to settable values, limits, request errors, Ipopt's checker.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "pitlane/api/optimize_json.hpp"
+#include "pitlane/solver/optimize.hpp"
+#include "support.hpp"
+
+namespace pitlane::test {
+namespace {
+
+Condition named(std::string name, double speed, double ax, double ay, double share = 1.0) {
+  Condition c = condition(speed, ax, ay, share);
+  c.name = std::move(name);
+  return c;
+}
+
+OptimizationRequest read_case(int k) {
+  std::ifstream in(std::string(PITLANE_DATA_DIR) + "/cases/case" + std::to_string(k) + ".json");
+  std::stringstream s;
+  s << in.rdbuf();
+  auto doc = api::parse_json(s.str());
+  EXPECT_TRUE(doc.has_value());
+  auto req = api::optimization_request_from_json(*doc, "", {"vehicle", "setup"});
+  EXPECT_TRUE(req.has_value()) << (req ? "" : req.error().message);
+  return *req;
+}
+
+// Targets generated from a known setup at several conditions; started from the reference setup,
+// the optimiser finds the known setup again (three independents, three independent targets).
+TEST(Optimize, RecoversAKnownSetup) {
+  const VehicleDescription v = reference_vehicle();
+  VehicleDescription known = v;
+  ASSERT_TRUE(set_parameter(known, "fork.spring.preload", 520.0));
+  ASSERT_TRUE(set_parameter(known, "shock.spring.preload", 1450.0));
+  ASSERT_TRUE(set_parameter(known, "fork.offset_z", 0.492));
+  const Model mk = model_of(known);
+  OptimizationRequest req;
+  req.conditions = {named("static", 0, 0, 0), named("braking", 50, -7, 0), named("exit", 30, 4, 5, 0.5)};
+  const TrimResult s = solved(mk, req.conditions[0]), b = solved(mk, req.conditions[1]), e = solved(mk, req.conditions[2]);
+  req.targets = {{"static", "front_travel", s[Q::front_travel]},
+                 {"static", "rear_shock_travel", s[Q::rear_shock_travel]},
+                 {"braking", "caster", b[Q::caster]}};
+  req.independents = {{"fork.spring.preload", 0, 2000}, {"shock.spring.preload", 0, 3000}, {"fork.offset_z", 0.44, 0.56}};
+  auto r = optimize(v, req);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, OptimizationStatus::optimal) << r->message;
+  const double known_values[3] = {520.0, 1450.0, 0.492};
+  for (int j = 0; j < 3; ++j) {
+    const auto& ind = r->independents[j];
+    const double range = req.independents[j].max - req.independents[j].min;
+    EXPECT_NEAR(ind.optimized, known_values[j], 1e-6 * range) << ind.path;
+  }
+  (void)e;
+}
+
+TEST(Optimize, ThePapersFourCasesReachTheirTargetsWithinBounds) {
+  const VehicleDescription v = reference_vehicle();
+  for (int k = 1; k <= 4; ++k) {
+    const OptimizationRequest req = read_case(k);
+    auto r = optimize(v, req);
+    ASSERT_TRUE(r.has_value()) << "case " << k << ": " << r.error().message;
+    EXPECT_EQ(r->status, OptimizationStatus::optimal) << "case " << k << ": " << r->message;
+    for (const auto& t : r->targets)
+      EXPECT_LE(std::abs(t.achieved - t.value), 1e-4 * std::abs(t.value)) << "case " << k << " " << t.quantity;
+    for (size_t j = 0; j < r->independents.size(); ++j) {
+      EXPECT_GE(r->independents[j].optimized, req.independents[j].min);
+      EXPECT_LE(r->independents[j].optimized, req.independents[j].max);
+      EXPECT_GE(r->independents[j].settable, req.independents[j].min);
+      EXPECT_LE(r->independents[j].settable, req.independents[j].max);
+    }
+  }
+}
+
+TEST(Optimize, AnUnreachableTargetGivesTheClosestSetupWithinBounds) {
+  const VehicleDescription v = reference_vehicle();
+  OptimizationRequest req;
+  req.conditions = {named("static", 0, 0, 0)};
+  req.targets = {{"static", "caster", 0.30}};  // far below what the clamps allow
+  req.independents = {{"fork.offset_z", 0.44, 0.56}};
+  auto r = optimize(v, req);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, OptimizationStatus::targets_unreachable) << r->message;
+  EXPECT_NE(r->message.find("caster"), std::string::npos);
+  // The closest is at the bound that lowers the caster the most, and no further.
+  const double z = r->independents[0].optimized;
+  EXPECT_GE(z, 0.44);
+  EXPECT_LE(z, 0.56);
+  EXPECT_LT(r->targets[0].achieved, r->targets[0].initial);
+  EXPECT_GT(r->targets[0].achieved, 0.30);
+  EXPECT_FALSE(r->targets[0].satisfied);
+  // Every other value of the independent is no closer.
+  for (double other : {0.44, 0.47, 0.50, 0.53, 0.56}) {
+    VehicleDescription w = v;
+    ASSERT_TRUE(set_parameter(w, "fork.offset_z", other));
+    const TrimResult t = solved(model_of(w), req.conditions[0]);
+    EXPECT_GE(std::abs(t[Q::caster] - 0.30), std::abs(r->targets[0].achieved - 0.30) - 1e-9) << other;
+  }
+}
+
+TEST(Optimize, ConstraintsAndHoldsAreHonoured) {
+  const VehicleDescription v = reference_vehicle();
+  OptimizationRequest req = read_case(4);  // front travel 0.11 braking at 50 m/s
+  req.conditions.push_back(named("static", 0, 0, 0));
+  req.constraints = {{"braking", "front_travel", -1e9, 0.105}};  // keep 15 mm from the end of the stroke
+  req.hold = {{"static", "front_travel"}};
+  auto r = optimize(v, req);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, OptimizationStatus::targets_unreachable) << r->message;
+  EXPECT_LE(r->constraints[0].achieved, 0.105 + 1e-7);
+  EXPECT_NEAR(r->targets[0].achieved, 0.105, 1e-5);  // as close as the constraint allows
+  EXPECT_NEAR(r->holds[0].achieved, r->holds[0].initial, 1e-6);
+}
+
+TEST(Optimize, SnapsToSettableValuesAndReportsHonestTrims) {
+  const VehicleDescription v = reference_vehicle();
+  OptimizationRequest req = read_case(2);  // offsets on 0.5 mm grids
+  auto r = optimize(v, req);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  VehicleDescription settable = v;
+  for (const auto& i : r->independents) {
+    const Adjustable* a = find_adjustable(v, i.path);
+    ASSERT_NE(a, nullptr);
+    EXPECT_NEAR(nearest_settable(*a, i.settable), i.settable, 1e-12) << i.path;  // on the grid
+    EXPECT_LE(std::abs(i.settable - i.optimized), a->step) << i.path;            // a neighbour
+    ASSERT_TRUE(set_parameter(settable, i.path, i.settable));
+  }
+  // The trims after are those of the settable setup, solved afresh.
+  const Model m = model_of(settable);
+  for (size_t c = 0; c < req.conditions.size(); ++c) {
+    const TrimResult fresh = solved(m, req.conditions[c]);
+    for (int q = 0; q < kQuantityCount; ++q)
+      EXPECT_NEAR(r->trims_after[c].quantities[q], fresh.quantities[q], 1e-7 * std::max(1.0, std::abs(fresh.quantities[q])));
+  }
+  for (const auto& t : r->targets) EXPECT_EQ(t.achieved_settable, r->trims_after[0][*quantity_by_name(t.quantity)]);
+}
+
+TEST(Optimize, TimeLimitStopsWithTheBestSoFar) {
+  OptimizationRequest req = read_case(4);
+  req.time_limit = 1e-6;
+  auto r = optimize(reference_vehicle(), req);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, OptimizationStatus::time_limit) << r->message;
+  EXPECT_EQ(r->trims_after.size(), req.conditions.size());
+}
+
+TEST(Optimize, BadRequestsAreRefusedWithTheirFields) {
+  const VehicleDescription v = reference_vehicle();
+  OptimizationRequest req = read_case(1);
+  req.independents.push_back({"frame.mass", 100, 200});       // not an adjustable (pit lane)
+  req.independents.push_back({"fork.spring.preload", 0, 9000});  // twice, and beyond its range
+  req.independents.push_back({"no.such.path", 0, 1});
+  req.targets.push_back({"nowhere", "caster", 0.4});
+  req.targets.push_back({"braking", "castor", 0.4});
+  auto r = optimize(v, req);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, "invalid_request");
+  auto has = [&](const std::string& path) {
+    for (const auto& i : r.error().issues)
+      if (i.path == path) return true;
+    return false;
+  };
+  EXPECT_TRUE(has("independents.2.path"));
+  EXPECT_TRUE(has("independents.3"));
+  EXPECT_TRUE(has("independents.4.path"));
+  EXPECT_TRUE(has("targets.1.condition"));
+  EXPECT_TRUE(has("targets.2.quantity"));
+  // Development mode allows any numeric parameter.
+  OptimizationRequest dev = read_case(1);
+  dev.mode = SetupMode::development;
+  dev.independents.push_back({"frame.cg.z", 0.1, 0.3});
+  EXPECT_TRUE(optimize(v, dev).has_value());
+}
+
+// Ipopt's own derivative checker on the constraint Jacobian (the gradients of trims).
+TEST(Optimize, IpoptDerivativeCheckerFindsNoError) {
+  // Three independents, three targets: the smallest-change phase, whose constraints are the trims.
+  OptimizationRequest req = read_case(2);
+  req.conditions.push_back(named("braking", 50, -7, 0));
+  req.independents.push_back({"fork.spring.preload", 0, 2000, 160});
+  req.targets.push_back({"braking", "front_travel", 0.09, 1.0, 0.05});
+  req.derivative_test = true;
+  req.derivative_test_output = ::testing::TempDir() + "/ipopt-derivative-test.txt";
+  std::remove(req.derivative_test_output.c_str());
+  auto r = optimize(reference_vehicle(), req);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  std::ifstream in(req.derivative_test_output);
+  std::stringstream s;
+  s << in.rdbuf();
+  ASSERT_NE(s.str().find("Starting derivative checker"), std::string::npos) << s.str().substr(0, 500);
+  EXPECT_EQ(s.str().find("constraint Jacobian...:        0"), std::string::npos);  // the Jacobian was checked
+  EXPECT_NE(s.str().find("Number of nonzeros in equality constraint Jacobian...:        6"), std::string::npos)
+      << s.str().substr(0, 3000);
+  EXPECT_NE(s.str().find("No errors detected by derivative checker"), std::string::npos) << s.str().substr(0, 3000);
+}
+
+}  // namespace
+}  // namespace pitlane::test
