@@ -11,3 +11,14 @@ add_library(pitlane_api
 )
 target_include_directories(pitlane_api PUBLIC include)
 target_link_libraries(pitlane_api PUBLIC pitlane_solver nlohmann_json::nlohmann_json)
+
+# The service's use cases (CRUD on the team database, trims and sweeps as runs, export/import,
+# OpenAPI): apart from pitlane_api so that the CLI does not link SQLite.
+add_library(pitlane_service
+  src/bodies.cpp
+  src/openapi.cpp
+  src/service.cpp
+  src/transfer.cpp
+)
+target_link_libraries(pitlane_service PUBLIC pitlane_api pitlane_storage)
+target_compile_definitions(pitlane_service PRIVATE PITLANE_VERSION="${PROJECT_VERSION}")

@@ -132,6 +132,44 @@ void BM_PaperCase(benchmark::State& state) {
 }
 BENCHMARK(BM_PaperCase)->DenseRange(1, 4)->Unit(benchmark::kMillisecond);
 
+// Six independents, five conditions, six targets (from a known setup, so reachable).
+void BM_Optimize6x5(benchmark::State& state) {
+  const VehicleDescription& v = reference_model().description;
+  VehicleDescription known = v;
+  (void)set_parameter(known, "fork.spring.preload", 400.0);
+  (void)set_parameter(known, "shock.spring.preload", 1300.0);
+  (void)set_parameter(known, "fork.offset_z", 0.495);
+  (void)set_parameter(known, "fork.offset_x", 0.036);
+  (void)set_parameter(known, "transmission.pinion_z", 0.005);
+  (void)set_parameter(known, "rear_linkage.rod_length", 0.100);
+  const Model mk = *build_model(known);
+  OptimizationRequest req;
+  const Condition cs[5] = {cond(0, 0, 0), cond(60, -8, 0), cond(40, -5, 4, 0.8), cond(30, 5, 6, 0.5), cond(45, 0, 7, 0.5)};
+  const char* names[5] = {"static", "braking", "trail braking", "exit", "apex"};
+  for (int i = 0; i < 5; ++i) {
+    Condition c = cs[i];
+    c.name = names[i];
+    req.conditions.push_back(c);
+  }
+  auto at = [&](int i, Q q) { return solve_trim(mk, req.conditions[i])[q]; };
+  req.targets = {{"static", "front_travel", at(0, Q::front_travel)}, {"static", "rear_shock_travel", at(0, Q::rear_shock_travel)},
+                 {"braking", "normal_trail", at(1, Q::normal_trail)}, {"trail braking", "caster", at(2, Q::caster)},
+                 {"exit", "squat_angle", at(3, Q::squat_angle)}, {"apex", "wheelbase", at(4, Q::wheelbase)}};
+  req.independents = {{"fork.spring.preload", 0, 2000}, {"shock.spring.preload", 0, 3000}, {"fork.offset_z", 0.44, 0.56},
+                      {"fork.offset_x", 0.02, 0.05}, {"transmission.pinion_z", -0.03, 0.03}, {"rear_linkage.rod_length", 0.09, 0.107}};
+  int iterations = 0;
+  std::string status;
+  for (auto _ : state) {
+    auto r = optimize(v, req);
+    iterations = r->iterations;
+    status = std::string(status_code(r->status));
+    benchmark::DoNotOptimize(r->independents.data());
+  }
+  state.counters["ipopt_iterations"] = iterations;
+  state.SetLabel(status);
+}
+BENCHMARK(BM_Optimize6x5)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -135,7 +135,10 @@ Result<OptimizationRequest> optimization_request_from_json(const json& doc, std:
   const double it = r.number(doc, base, "max_iterations", 200.0);
   if (it != std::floor(it) || it < 1 || it > 100000) issues.push_back({base + "/max_iterations", "must be a whole number from 1 to 100000"});
   req.max_iterations = static_cast<int>(std::clamp(it, 1.0, 100000.0));
-  if (!issues.empty()) return fail("invalid_request", "the optimisation request has " + std::to_string(issues.size()) + " problem(s)", issues);
+  if (!issues.empty()) {
+    const std::string msg = "the optimisation request has " + std::to_string(issues.size()) + " problem(s)";
+    return fail("invalid_request", msg, issues);
+  }
   return req;
 }
 

@@ -428,7 +428,10 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   if (req.targets.empty() && req.constraints.empty()) issues.push_back({"targets", "at least one target or constraint is needed"});
   if (!(req.time_limit > 0.0)) issues.push_back({"time_limit", "must be greater than zero"});
   if (req.max_iterations < 1) issues.push_back({"max_iterations", "must be at least 1"});
-  if (!issues.empty()) return fail("invalid_request", "the optimisation request has " + std::to_string(issues.size()) + " problem(s)", std::move(issues));
+  if (!issues.empty()) {
+    const std::string msg = "the optimisation request has " + std::to_string(issues.size()) + " problem(s)";
+    return fail("invalid_request", msg, std::move(issues));
+  }
 
   for (size_t j = 0; j < paths.size(); ++j) (void)set_parameter(base, paths[j], p0[j]);
   // The vehicle must be valid at the start and at each independent's bounds (each value checked on

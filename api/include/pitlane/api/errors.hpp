@@ -1,0 +1,59 @@
+// The service's error model: stable codes, the one mapping of codes to HTTP status, and failures
+// carrying the extra members a problem document needs.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "pitlane/solver/error.hpp"
+
+namespace pitlane::api {
+
+// Stable error codes a client may rely on (the solver's own codes, such as invalid_vehicle,
+// invalid_setup, invalid_condition, unknown_parameter, pass through unchanged).
+namespace codes {
+inline constexpr std::string_view malformed_json = "malformed_json";        // 400
+inline constexpr std::string_view json_too_deep = "json_too_deep";          // 400
+inline constexpr std::string_view empty_body = "empty_body";                // 400
+inline constexpr std::string_view invalid_query = "invalid_query";          // 400: a query parameter
+inline constexpr std::string_view invalid_header = "invalid_header";        // 400: If-Match and the like
+inline constexpr std::string_view unauthorized = "unauthorized";            // 401
+inline constexpr std::string_view forbidden = "forbidden";                  // 403
+inline constexpr std::string_view not_found = "not_found";                  // 404: a resource or a route
+inline constexpr std::string_view method_not_allowed = "method_not_allowed";  // 405
+inline constexpr std::string_view not_acceptable = "not_acceptable";        // 406
+inline constexpr std::string_view conflict = "conflict";                    // 409: stale version
+inline constexpr std::string_view in_use = "in_use";                        // 409: referred to by other rows
+inline constexpr std::string_view payload_too_large = "payload_too_large";  // 413
+inline constexpr std::string_view unsupported_media_type = "unsupported_media_type";  // 415
+inline constexpr std::string_view invalid_request = "invalid_request";      // 422: the body's shape
+inline constexpr std::string_view invalid_reference = "invalid_reference";  // 422: an id in a body names no row
+inline constexpr std::string_view invalid_track = "invalid_track";          // 422
+inline constexpr std::string_view invalid_sweep = "invalid_sweep";          // 422
+inline constexpr std::string_view invalid_import = "invalid_import";        // 422
+inline constexpr std::string_view no_equilibrium = "no_equilibrium";        // 422: a condition has no trim
+inline constexpr std::string_view version_required = "version_required";    // 428
+inline constexpr std::string_view internal = "internal";                    // 500
+inline constexpr std::string_view not_implemented = "not_implemented";      // 501
+inline constexpr std::string_view unavailable = "unavailable";              // 503
+}  // namespace codes
+
+// The HTTP status of an error code: the one place the mapping lives. Unknown codes that start
+// with "invalid_" are input errors (422); any other unknown code is an internal error (500).
+int http_status(std::string_view code);
+// The standard reason phrase of a status ("Unprocessable Content"), for the problem's title.
+std::string_view http_title(int status);
+
+// An error as the service returns it: the typed error, plus members for the problem document
+// beyond code/detail/errors ({"current_version": 3} on a conflict, the trims on no_equilibrium).
+struct Failure {
+  Error error;
+  nlohmann::json extra = nlohmann::json::object();
+};
+
+inline Failure failure(std::string_view code, std::string message, std::vector<Issue> issues = {}) {
+  return Failure{Error{std::string(code), std::move(message), std::move(issues)}, nlohmann::json::object()};
+}
+
+}  // namespace pitlane::api

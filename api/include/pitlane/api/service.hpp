@@ -1,0 +1,125 @@
+// The use cases of the HTTP service, independent of HTTP: each takes the request's parts (ids,
+// body text, query parameters, the version the client read) and returns a reply or a typed failure.
+#pragma once
+
+#include <cstdint>
+#include <expected>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <vector>
+
+#include "pitlane/api/codec.hpp"
+#include "pitlane/api/errors.hpp"
+#include "pitlane/storage/database.hpp"
+
+namespace pitlane::api {
+
+struct Reply {
+  json body;                        // the JSON body, unless `text` is set
+  std::optional<std::string> text;  // a body already serialized (JSON dumped once, CSV)
+  std::string content_type = "application/json";
+  bool created = false;                 // a new resource (201), at `location`
+  std::string location;                 // path of the created resource, under the API root
+  std::optional<std::int64_t> version;  // the resource's version, for the ETag
+};
+using Outcome = std::expected<Reply, Failure>;
+
+// Who is asking: the token's name when the server checks tokens (the default author of setups).
+struct Caller {
+  std::string name;
+};
+
+struct ServiceLimits {
+  int max_json_depth = 64;             // nesting of arrays and objects in a request body
+  std::size_t max_conditions = 1000;   // per trim request
+  std::size_t max_sweep_points = 10201;  // 101 x 101: about a second of solving at worst
+  std::size_t max_stored_result_bytes = 8u << 20;  // a run's stored result beyond this is summarised
+};
+
+using QueryParams = std::multimap<std::string, std::string>;
+
+// Parses a request body: empty -> empty_body, nesting beyond `max_depth` -> json_too_deep (before
+// the parser, which recurses, sees it), syntax -> malformed_json with the line and column.
+std::expected<json, Failure> parse_body(std::string_view text, int max_depth);
+
+// Maps a storage error onto the service's codes (not_found, conflict with current_version,
+// in_use, internal). `pointer` names the field an `invalid` reference came from.
+Failure from_storage(const storage::Error& error, std::string_view pointer = "");
+
+class Service {
+ public:
+  explicit Service(storage::Database& db, ServiceLimits limits = {});
+  Service(const Service&) = delete;
+  Service& operator=(const Service&) = delete;
+
+  // On a new database: the reference bike, its reference setup (the paper's values) and the
+  // paper's four cases as an example track, in one transaction. Returns whether it seeded.
+  std::expected<bool, Failure> seed_if_new();
+
+  Outcome health();
+  Outcome version();
+  Outcome openapi();
+  Outcome quantities();
+
+  Outcome list_vehicles();
+  Outcome create_vehicle(std::string_view body);
+  Outcome get_vehicle(std::int64_t id);
+  Outcome replace_vehicle(std::int64_t id, std::string_view body, std::optional<std::int64_t> if_match);
+  Outcome delete_vehicle(std::int64_t id, std::optional<std::int64_t> if_match);
+  Outcome vehicle_adjustables(std::int64_t id);
+
+  Outcome list_setups(std::int64_t vehicle_id);
+  Outcome create_setup(std::int64_t vehicle_id, std::string_view body, const Caller& caller);
+  Outcome get_setup(std::int64_t id);
+  Outcome replace_setup(std::int64_t id, std::string_view body, std::optional<std::int64_t> if_match,
+                        const Caller& caller);
+  Outcome delete_setup(std::int64_t id, std::optional<std::int64_t> if_match);
+  Outcome setup_history(std::int64_t id);
+  Outcome setup_diff(std::int64_t id, std::int64_t other);
+
+  Outcome list_tracks();
+  Outcome create_track(std::string_view body);
+  Outcome get_track(std::int64_t id);
+  Outcome replace_track(std::int64_t id, std::string_view body, std::optional<std::int64_t> if_match);
+  Outcome delete_track(std::int64_t id, std::optional<std::int64_t> if_match);
+
+  // Computations: each one that reaches the solver is recorded as a run.
+  Outcome trim(std::string_view body);
+  Outcome sweep(std::string_view body, bool csv);
+
+  Outcome list_runs(const QueryParams& query);
+  Outcome get_run(std::int64_t id);
+
+  Outcome export_database();
+  Outcome import_database(std::string_view body);
+
+  const ServiceLimits& limits() const { return limits_; }
+
+ private:
+  struct Resolved;  // a model ready to trim, and which stored rows it came from
+  std::expected<std::shared_ptr<const Resolved>, Failure> resolve(const json& request);
+  std::expected<std::shared_ptr<const Resolved>, Failure> stored_model(std::int64_t vehicle_id,
+                                                                      std::optional<std::int64_t> setup_id);
+
+  storage::Database& db_;
+  ServiceLimits limits_;
+
+  // Built models by (vehicle id, version, setup id, version): a trim of a stored setup costs the
+  // solve, not the parse and build. Versions make stale entries unreachable.
+  std::mutex cache_mutex_;
+  std::map<std::tuple<std::int64_t, std::int64_t, std::int64_t, std::int64_t>, std::shared_ptr<const Resolved>> cache_;
+};
+
+// The CSV of trims, as the CLI writes it: speed, ax, ay, status, iterations, every quantity (SI),
+// message.
+std::string trims_to_csv(const std::vector<TrimResult>& trims);
+
+// The OpenAPI 3 document of the service (built once).
+const json& openapi_document();
+
+}  // namespace pitlane::api

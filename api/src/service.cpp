@@ -1,0 +1,890 @@
+// The use cases behind the HTTP routes: CRUD on the team database with validation, trims and
+// sweeps on stored or inline vehicles (recorded as runs), runs, the error-code-to-status mapping.
+#include "pitlane/api/service.hpp"
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "pitlane/api/reference.hpp"
+#include "service_internal.hpp"
+
+#ifndef PITLANE_VERSION
+#define PITLANE_VERSION "0.0.0"
+#endif
+
+namespace pitlane::api {
+
+using namespace detail;
+
+int http_status(std::string_view code) {
+  struct Entry {
+    std::string_view code;
+    int status;
+  };
+  static constexpr Entry kTable[] = {
+      {codes::malformed_json, 400},       {codes::json_too_deep, 400},     {codes::empty_body, 400},
+      {codes::invalid_query, 400},        {codes::invalid_header, 400},    {codes::unauthorized, 401},
+      {codes::forbidden, 403},            {codes::not_found, 404},         {codes::method_not_allowed, 405},
+      {codes::not_acceptable, 406},       {codes::conflict, 409},          {codes::in_use, 409},
+      {codes::payload_too_large, 413},    {codes::unsupported_media_type, 415},
+      {codes::no_equilibrium, 422},       {codes::version_required, 428},  {codes::internal, 500},
+      {codes::not_implemented, 501},      {codes::unavailable, 503},       {"unknown_parameter", 422},
+  };
+  for (const auto& e : kTable)
+    if (e.code == code) return e.status;
+  if (code.starts_with("invalid_")) return 422;
+  return 500;
+}
+
+std::string_view http_title(int status) {
+  switch (status) {
+    case 200: return "OK";
+    case 201: return "Created";
+    case 204: return "No Content";
+    case 400: return "Bad Request";
+    case 401: return "Unauthorized";
+    case 403: return "Forbidden";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 406: return "Not Acceptable";
+    case 408: return "Request Timeout";
+    case 409: return "Conflict";
+    case 413: return "Content Too Large";
+    case 415: return "Unsupported Media Type";
+    case 422: return "Unprocessable Content";
+    case 428: return "Precondition Required";
+    case 500: return "Internal Server Error";
+    case 501: return "Not Implemented";
+    case 503: return "Service Unavailable";
+    default: return status < 500 ? "Client Error" : "Server Error";
+  }
+}
+
+std::expected<json, Failure> parse_body(std::string_view text, int max_depth) {
+  if (text.find_first_not_of(" \t\r\n") == std::string_view::npos)
+    return std::unexpected(failure(codes::empty_body, "the request body is empty; a JSON object is expected"));
+  // nlohmann's parser recurses per level: refuse deep nesting before it sees the text.
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth)
+        return std::unexpected(failure(codes::json_too_deep, "the JSON nests deeper than " + std::to_string(max_depth) +
+                                                                 " levels of arrays and objects"));
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  auto j = parse_json(text);
+  if (!j) return std::unexpected(Failure{j.error(), json::object()});
+  return std::move(*j);
+}
+
+Failure from_storage(const storage::Error& e, std::string_view pointer) {
+  switch (e.code) {
+    case storage::ErrorCode::not_found: return failure(codes::not_found, e.message);
+    case storage::ErrorCode::conflict: {
+      Failure f = failure(codes::conflict, e.message);
+      f.extra["current_version"] = e.current_version;
+      return f;
+    }
+    case storage::ErrorCode::in_use: return failure(codes::in_use, e.message);
+    case storage::ErrorCode::invalid:
+      return failure(codes::invalid_reference, e.message, {{std::string(pointer), e.message}});
+    case storage::ErrorCode::database: break;
+  }
+  return failure(codes::internal, "storage: " + e.message);
+}
+
+namespace {
+
+Outcome ok(json body, std::optional<std::int64_t> version = std::nullopt) {
+  Reply r;
+  r.body = std::move(body);
+  r.version = version;
+  return r;
+}
+
+Outcome created(json body, std::string location, std::int64_t version) {
+  Reply r;
+  r.body = std::move(body);
+  r.created = true;
+  r.location = std::move(location);
+  r.version = version;
+  return r;
+}
+
+std::unexpected<Failure> fail_with(Failure f) { return std::unexpected(std::move(f)); }
+
+// The version an update names: If-Match wins; else the body's "version"; else the client must say.
+std::expected<std::int64_t, Failure> expected_version(std::optional<std::int64_t> if_match,
+                                                      std::optional<std::int64_t> body_version, const char* what) {
+  if (if_match && body_version && *if_match != *body_version)
+    return std::unexpected(failure(codes::invalid_request,
+                                   "If-Match names version " + std::to_string(*if_match) + " but the body's version is " +
+                                       std::to_string(*body_version),
+                                   {{"/version", "differs from If-Match"}}));
+  if (if_match) return *if_match;
+  if (body_version) return *body_version;
+  return std::unexpected(failure(codes::version_required,
+                                 std::string("replacing a ") + what +
+                                     " needs the version it was read at: a \"version\" member or an If-Match header, "
+                                     "so that an edit made meanwhile is never overwritten",
+                                 {{"/version", "is missing"}}));
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string shortest(double v) {
+  char buf[64];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return ec == std::errc() ? std::string(buf, end) : std::string("nan");
+}
+
+std::string csv_escape(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+// The result as stored with the run: the response itself, or a summary when it is very large
+// (a big sweep), so the log stays a log.
+std::string stored_result(const std::string& text, const std::vector<TrimResult>& trims, std::size_t limit) {
+  if (text.size() <= limit) return text;
+  json statuses = json::object();
+  for (const auto& t : trims) {
+    const std::string s(status_code(t.status));
+    statuses[s] = statuses.value(s, 0) + 1;
+  }
+  return json{{"truncated", true}, {"bytes", text.size()}, {"points", trims.size()}, {"statuses", statuses}}.dump();
+}
+
+std::string trims_status(const std::vector<TrimResult>& trims) {
+  for (const auto& t : trims)
+    if (!t.ok()) return std::string(codes::no_equilibrium);
+  return "ok";
+}
+
+}  // namespace
+
+std::string trims_to_csv(const std::vector<TrimResult>& rows) {
+  const auto& table = quantity_table();
+  std::string out = "speed,ax,ay,status,iterations";
+  for (const auto& q : table) {
+    // Two appends, not "," + name: GCC 12 warns falsely (-Wrestrict) on that concatenation.
+    out += ',';
+    out += q.name;
+  }
+  out += ",message\n";
+  char buf[40];
+  for (const auto& r : rows) {
+    out += shortest(r.condition.speed) + "," + shortest(r.condition.ax) + "," + shortest(r.condition.ay) + "," +
+           std::string(status_code(r.status)) + "," + std::to_string(r.iterations);
+    for (int i = 0; i < kQuantityCount; ++i) {
+      out += ',';
+      if (r.ok()) {
+        std::snprintf(buf, sizeof buf, "%.10g", r.quantities[i]);
+        out += buf;
+      }
+    }
+    out += "," + csv_escape(r.message) + "\n";
+  }
+  return out;
+}
+
+struct Service::Resolved {
+  Model model;
+  std::optional<std::int64_t> vehicle_id, vehicle_version, setup_id, setup_version;
+};
+
+Service::Service(storage::Database& db, ServiceLimits limits) : db_(db), limits_(limits) {}
+
+// ---- meta -------------------------------------------------------------------------------------
+
+Outcome Service::health() {
+  auto v = db_.schema_version();
+  if (!v) return fail_with(failure(codes::unavailable, "the database does not answer"));
+  return ok({{"status", "ok"}, {"database", "ok"}, {"schema_version", *v}});
+}
+
+Outcome Service::version() {
+  return ok({{"name", "pitlane-server"},
+             {"version", PITLANE_VERSION},
+             {"api", "v1"},
+             {"schema_version", storage::latest_schema_version()},
+             {"units", "SI: m, kg, s, N, N/m, rad"}});
+}
+
+Outcome Service::openapi() {
+  Reply r;
+  static const std::string text = openapi_document().dump();
+  r.text = text;
+  return r;
+}
+
+Outcome Service::quantities() {
+  json list = json::array();
+  for (const auto& q : quantity_table())
+    list.push_back({{"name", std::string(q.name)}, {"unit", unit_symbol(q.unit)}, {"definition", std::string(q.definition)}});
+  return ok({{"quantities", list}});
+}
+
+// ---- vehicles ---------------------------------------------------------------------------------
+
+Outcome Service::list_vehicles() {
+  auto rows = db_.list_vehicles();
+  if (!rows) return fail_with(from_storage(rows.error()));
+  json list = json::array();
+  for (const auto& r : *rows) list.push_back(vehicle_summary(r));
+  return ok({{"vehicles", list}});
+}
+
+Outcome Service::create_vehicle(std::string_view body) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  Issues issues;
+  auto in = read_vehicle_body(*doc, "", issues);
+  if (!issues.empty() || !in) return fail_with(issues.failure());
+  auto row = db_.create_vehicle({in->description.name, in->document});
+  if (!row) return fail_with(from_storage(row.error()));
+  return created(vehicle_json(*row), "/vehicles/" + std::to_string(row->id), row->version);
+}
+
+Outcome Service::get_vehicle(std::int64_t id) {
+  auto row = db_.get_vehicle(id);
+  if (!row) return fail_with(from_storage(row.error()));
+  return ok(vehicle_json(*row), row->version);
+}
+
+Outcome Service::replace_vehicle(std::int64_t id, std::string_view body, std::optional<std::int64_t> if_match) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  Issues issues;
+  auto in = read_vehicle_body(*doc, "", issues);
+  if (in && in->id && *in->id != id) issues.add("invalid_vehicle", "/id", "is " + std::to_string(*in->id) + ", not the id in the URL");
+  if (!issues.empty() || !in) return fail_with(issues.failure());
+  auto version = expected_version(if_match, in->version, "vehicle");
+  if (!version) return fail_with(version.error());
+  // Setups of the vehicle must stay valid: a replaced vehicle that drops an adjustable a setup
+  // uses would leave that setup unusable.
+  auto setups = db_.list_setups(id);
+  if (!setups) return fail_with(from_storage(setups.error()));
+  for (const auto& s : *setups) {
+    Issues setup_issues;
+    const json values = parse_stored(s.values_json);
+    Setup setup;
+    if (values.is_object())
+      for (auto it = values.begin(); it != values.end(); ++it)
+        if (it->is_number()) setup[it.key()] = it->get<double>();
+    build_with_setup(in->description, setup, "/values", SetupMode::pit_lane, setup_issues);
+    if (!setup_issues.empty()) {
+      Failure f = setup_issues.failure();
+      std::vector<Issue> out;
+      for (const auto& i : f.error.issues)
+        out.push_back({"", "setup " + std::to_string(s.id) + " ('" + s.name + "') " + i.path + ": " + i.message});
+      return fail_with(failure("invalid_vehicle",
+                               "the new vehicle would make setup " + std::to_string(s.id) + " ('" + s.name +
+                                   "') invalid; change or delete the setup first",
+                               std::move(out)));
+    }
+  }
+  auto row = db_.update_vehicle(id, *version, {in->description.name, in->document});
+  if (!row) return fail_with(from_storage(row.error()));
+  return ok(vehicle_json(*row), row->version);
+}
+
+Outcome Service::delete_vehicle(std::int64_t id, std::optional<std::int64_t> if_match) {
+  auto r = db_.delete_vehicle(id, if_match);
+  if (!r) return fail_with(from_storage(r.error()));
+  return ok({{"deleted", {{"vehicle_id", id}}}});
+}
+
+Outcome Service::vehicle_adjustables(std::int64_t id) {
+  auto m = stored_model(id, std::nullopt);
+  if (!m) return fail_with(m.error());
+  VehicleDescription d = (*m)->model.description;
+  std::map<std::string, ParameterInfo> info;
+  for (auto& p : list_parameters(d)) info[p.path] = p;
+  json list = json::array();
+  for (const auto& a : d.adjustables) {
+    json e = {{"path", a.path}, {"label", a.label}, {"min", a.min}, {"max", a.max}};
+    if (a.step > 0) e["step"] = a.step;
+    if (!a.values.empty()) e["values"] = a.values;
+    auto it = info.find(a.path);
+    e["unit"] = it != info.end() ? unit_symbol(it->second.unit) : "1";
+    if (auto v = get_parameter(d, a.path)) e["value"] = *v;
+    list.push_back(e);
+  }
+  return ok({{"vehicle_id", id}, {"vehicle_version", *(*m)->vehicle_version}, {"adjustables", list}});
+}
+
+// ---- setups -----------------------------------------------------------------------------------
+
+Outcome Service::list_setups(std::int64_t vehicle_id) {
+  auto rows = db_.list_setups(vehicle_id);
+  if (!rows) return fail_with(from_storage(rows.error()));
+  json list = json::array();
+  for (const auto& r : *rows) list.push_back(setup_json(r));
+  return ok({{"setups", list}});
+}
+
+Outcome Service::create_setup(std::int64_t vehicle_id, std::string_view body, const Caller& caller) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  auto base = stored_model(vehicle_id, std::nullopt);
+  if (!base) return fail_with(base.error());
+  Issues issues;
+  auto in = read_setup_body(*doc, "", &(*base)->model.description, issues);
+  if (in && in->vehicle_id && *in->vehicle_id != vehicle_id)
+    issues.add("invalid_setup", "/vehicle_id", "is " + std::to_string(*in->vehicle_id) + ", not the vehicle in the URL");
+  if (!issues.empty() || !in) return fail_with(issues.failure());
+  if (!doc->contains("author")) in->fields.author = caller.name;
+  auto row = db_.create_setup(vehicle_id, in->fields);
+  if (!row) return fail_with(from_storage(row.error(), "/parent_id"));
+  return created(setup_json(*row), "/setups/" + std::to_string(row->id), row->version);
+}
+
+Outcome Service::get_setup(std::int64_t id) {
+  auto row = db_.get_setup(id);
+  if (!row) return fail_with(from_storage(row.error()));
+  return ok(setup_json(*row), row->version);
+}
+
+Outcome Service::replace_setup(std::int64_t id, std::string_view body, std::optional<std::int64_t> if_match,
+                               const Caller& caller) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  auto current = db_.get_setup(id);
+  if (!current) return fail_with(from_storage(current.error()));
+  auto base = stored_model(current->vehicle_id, std::nullopt);
+  if (!base) return fail_with(base.error());
+  Issues issues;
+  auto in = read_setup_body(*doc, "", &(*base)->model.description, issues);
+  if (in && in->id && *in->id != id) issues.add("invalid_setup", "/id", "is " + std::to_string(*in->id) + ", not the id in the URL");
+  if (in && in->vehicle_id && *in->vehicle_id != current->vehicle_id)
+    issues.add("invalid_setup", "/vehicle_id", "a setup cannot move to another vehicle (create one there instead)");
+  if (!issues.empty() || !in) return fail_with(issues.failure());
+  auto version = expected_version(if_match, in->version, "setup");
+  if (!version) return fail_with(version.error());
+  if (!in->parent_given) in->fields.parent_id = current->parent_id;  // omitted: unchanged
+  if (!doc->contains("author")) in->fields.author = caller.name.empty() ? current->author : caller.name;
+  auto row = db_.update_setup(id, *version, in->fields);
+  if (!row) return fail_with(from_storage(row.error(), "/parent_id"));
+  return ok(setup_json(*row), row->version);
+}
+
+Outcome Service::delete_setup(std::int64_t id, std::optional<std::int64_t> if_match) {
+  auto r = db_.delete_setup(id, if_match);
+  if (!r) return fail_with(from_storage(r.error()));
+  return ok({{"deleted", {{"setup_id", id}}}});
+}
+
+Outcome Service::setup_history(std::int64_t id) {
+  auto rows = db_.setup_history(id);
+  if (!rows) return fail_with(from_storage(rows.error()));
+  json list = json::array();
+  for (const auto& r : *rows) list.push_back(setup_json(r));
+  return ok({{"setup_id", id}, {"history", list}});
+}
+
+Outcome Service::setup_diff(std::int64_t id, std::int64_t other) {
+  auto a = db_.get_setup(id);
+  if (!a) return fail_with(from_storage(a.error()));
+  auto b = db_.get_setup(other);
+  if (!b) return fail_with(from_storage(b.error()));
+  auto va = stored_model(a->vehicle_id, std::nullopt);
+  if (!va) return fail_with(va.error());
+  auto vb = stored_model(b->vehicle_id, std::nullopt);
+  if (!vb) return fail_with(vb.error());
+  const json xa = parse_stored(a->values_json), xb = parse_stored(b->values_json);
+  std::set<std::string> paths;
+  for (const json* x : {&xa, &xb})
+    if (x->is_object())
+      for (auto it = x->begin(); it != x->end(); ++it) paths.insert(it.key());
+  VehicleDescription da = (*va)->model.description, db = (*vb)->model.description;
+  std::map<std::string, Unit> units;
+  for (auto& p : list_parameters(da)) units[p.path] = p.unit;
+  // A value a setup does not override is the vehicle's own: the diff compares what is set.
+  auto effective = [](const json& values, const VehicleDescription& d, const std::string& path) -> std::pair<json, std::string> {
+    if (values.is_object() && values.contains(path) && values[path].is_number()) return {values[path], "setup"};
+    auto v = get_parameter(d, path);
+    return {v ? json(*v) : json(nullptr), "vehicle"};
+  };
+  json differences = json::array(), same = json::array();
+  for (const auto& p : paths) {
+    auto [from, from_source] = effective(xa, da, p);
+    auto [to, to_source] = effective(xb, db, p);
+    if (from == to) {
+      same.push_back(p);
+      continue;
+    }
+    json d = {{"path", p}, {"unit", units.count(p) ? unit_symbol(units[p]) : "1"}, {"from", from}, {"to", to},
+              {"from_source", from_source}, {"to_source", to_source}};
+    if (from.is_number() && to.is_number()) d["change"] = to.get<double>() - from.get<double>();
+    differences.push_back(d);
+  }
+  auto brief = [](const storage::SetupRow& r) {
+    return json{{"id", r.id}, {"name", r.name}, {"vehicle_id", r.vehicle_id}, {"version", r.version}};
+  };
+  return ok({{"from", brief(*a)},
+             {"to", brief(*b)},
+             {"same_vehicle", a->vehicle_id == b->vehicle_id},
+             {"differences", differences},
+             {"unchanged", same}});
+}
+
+// ---- tracks -----------------------------------------------------------------------------------
+
+Outcome Service::list_tracks() {
+  auto rows = db_.list_tracks();
+  if (!rows) return fail_with(from_storage(rows.error()));
+  json list = json::array();
+  for (const auto& r : *rows) list.push_back(track_json(r));
+  return ok({{"tracks", list}});
+}
+
+Outcome Service::create_track(std::string_view body) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  Issues issues;
+  auto in = read_track_body(*doc, "", issues);
+  if (!issues.empty() || !in) return fail_with(issues.failure());
+  auto row = db_.create_track(in->fields);
+  if (!row) return fail_with(from_storage(row.error()));
+  return created(track_json(*row), "/tracks/" + std::to_string(row->id), row->version);
+}
+
+Outcome Service::get_track(std::int64_t id) {
+  auto row = db_.get_track(id);
+  if (!row) return fail_with(from_storage(row.error()));
+  return ok(track_json(*row), row->version);
+}
+
+Outcome Service::replace_track(std::int64_t id, std::string_view body, std::optional<std::int64_t> if_match) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  Issues issues;
+  auto in = read_track_body(*doc, "", issues);
+  if (in && in->id && *in->id != id) issues.add(codes::invalid_track, "/id", "is " + std::to_string(*in->id) + ", not the id in the URL");
+  if (!issues.empty() || !in) return fail_with(issues.failure());
+  auto version = expected_version(if_match, in->version, "track");
+  if (!version) return fail_with(version.error());
+  auto row = db_.update_track(id, *version, in->fields);
+  if (!row) return fail_with(from_storage(row.error()));
+  return ok(track_json(*row), row->version);
+}
+
+Outcome Service::delete_track(std::int64_t id, std::optional<std::int64_t> if_match) {
+  auto r = db_.delete_track(id, if_match);
+  if (!r) return fail_with(from_storage(r.error()));
+  return ok({{"deleted", {{"track_id", id}}}});
+}
+
+// ---- models for computing ---------------------------------------------------------------------
+
+std::expected<std::shared_ptr<const Service::Resolved>, Failure> Service::stored_model(
+    std::int64_t vehicle_id, std::optional<std::int64_t> setup_id) {
+  auto vversion = db_.vehicle_version(vehicle_id);
+  if (!vversion) return std::unexpected(from_storage(vversion.error()));
+  std::optional<storage::SetupRow> setup;
+  if (setup_id) {
+    auto s = db_.get_setup(*setup_id);
+    if (!s) return std::unexpected(from_storage(s.error()));
+    setup = std::move(*s);
+  }
+  auto key = std::make_tuple(vehicle_id, *vversion, setup_id.value_or(0), setup ? setup->version : 0);
+  {
+    std::lock_guard lock(cache_mutex_);
+    if (auto it = cache_.find(key); it != cache_.end()) return it->second;
+  }
+  auto row = db_.get_vehicle(vehicle_id);
+  if (!row) return std::unexpected(from_storage(row.error()));
+  std::get<1>(key) = row->version;  // it may have changed since the version was read
+  const json doc = parse_stored(row->document);
+  auto description = vehicle_from_json(doc);
+  if (!description) {
+    Failure f = failure(codes::internal, "stored vehicle " + std::to_string(vehicle_id) + " no longer reads: " +
+                                             description.error().message);
+    return std::unexpected(f);
+  }
+  Setup values;
+  if (setup) {
+    const json x = parse_stored(setup->values_json);
+    if (x.is_object())
+      for (auto it = x.begin(); it != x.end(); ++it)
+        if (it->is_number()) values[it.key()] = it->get<double>();
+  }
+  Issues issues;
+  auto model = build_with_setup(*description, values, "/values", SetupMode::pit_lane, issues);
+  if (!model) {
+    Failure f = issues.failure("stored setup " + std::to_string(setup_id.value_or(0)) + " does not apply to vehicle " +
+                               std::to_string(vehicle_id) + " version " + std::to_string(row->version));
+    return std::unexpected(f);
+  }
+  auto resolved = std::make_shared<Resolved>(Resolved{std::move(*model), vehicle_id, row->version, setup_id,
+                                                      setup ? std::optional<std::int64_t>(setup->version) : std::nullopt});
+  std::lock_guard lock(cache_mutex_);
+  if (cache_.size() >= 64) cache_.clear();  // a handful of bikes and setups is the working set
+  cache_[key] = resolved;
+  return std::shared_ptr<const Resolved>(resolved);
+}
+
+std::expected<std::shared_ptr<const Service::Resolved>, Failure> Service::resolve(const json& req) {
+  Issues issues;
+  const bool inline_vehicle = req.contains("vehicle"), inline_setup = req.contains("setup");
+  auto vehicle_id = read_id(req, "vehicle_id", "", codes::invalid_request, issues, false);
+  auto setup_id = read_id(req, "setup_id", "", codes::invalid_request, issues, false);
+  SetupMode mode = SetupMode::pit_lane;
+  if (auto m = read_string(req, "setup_mode", "", codes::invalid_request, issues, false)) {
+    if (*m == "development") mode = SetupMode::development;
+    else if (*m != "pit_lane") issues.add(codes::invalid_request, "/setup_mode", "must be \"pit_lane\" or \"development\"");
+  }
+  if (inline_vehicle && req.contains("vehicle_id"))
+    issues.add(codes::invalid_request, "/vehicle_id", "give either an inline vehicle or a vehicle_id, not both");
+  if (inline_setup && req.contains("setup_id"))
+    issues.add(codes::invalid_request, "/setup_id", "give either an inline setup or a setup_id, not both");
+  if (inline_vehicle && req.contains("setup_id"))
+    issues.add(codes::invalid_request, "/setup_id", "a stored setup applies to its stored vehicle: use vehicle_id");
+  if (!inline_vehicle && !req.contains("vehicle_id") && !req.contains("setup_id"))
+    issues.add(codes::invalid_request, "/vehicle_id", "is missing: give vehicle_id, setup_id or an inline vehicle");
+  if (!issues.empty()) return std::unexpected(issues.failure());
+
+  Setup inline_values;
+  if (inline_setup) {
+    auto s = setup_from_json(req["setup"], "/setup");
+    if (!s) return std::unexpected(Failure{s.error(), json::object()});
+    inline_values = *s;
+  }
+  const std::string values_at = inline_setup && req["setup"].contains("values") ? "/setup/values" : "/setup";
+
+  if (inline_vehicle) {
+    auto v = vehicle_from_json(req["vehicle"], "/vehicle");
+    if (!v) return std::unexpected(Failure{v.error(), json::object()});
+    if (!inline_setup) {
+      auto m = build_model(*v);
+      if (!m) {
+        Issues bad;
+        for (const auto& i : m.error().issues) bad.add("invalid_vehicle", pointer_from_path(i.path, "/vehicle"), i.message);
+        return std::unexpected(bad.failure(m.error().message));
+      }
+      return std::make_shared<const Resolved>(Resolved{std::move(*m), {}, {}, {}, {}});
+    }
+    auto m = build_with_setup(*v, inline_values, values_at, mode, issues);
+    if (!m) return std::unexpected(issues.failure());
+    return std::make_shared<const Resolved>(Resolved{std::move(*m), {}, {}, {}, {}});
+  }
+
+  if (setup_id) {
+    auto s = db_.get_setup(*setup_id);
+    if (!s) {
+      if (s.error().code == storage::ErrorCode::not_found)
+        return std::unexpected(failure(codes::invalid_reference, s.error().message, {{"/setup_id", s.error().message}}));
+      return std::unexpected(from_storage(s.error()));
+    }
+    if (vehicle_id && *vehicle_id != s->vehicle_id)
+      return std::unexpected(failure(codes::invalid_reference, "setup " + std::to_string(*setup_id) + " belongs to vehicle " +
+                                                                   std::to_string(s->vehicle_id),
+                                     {{"/setup_id", "belongs to vehicle " + std::to_string(s->vehicle_id)}}));
+    vehicle_id = s->vehicle_id;
+  }
+  auto stored = stored_model(*vehicle_id, setup_id);
+  if (!stored) {
+    Failure f = stored.error();
+    if (f.error.code == codes::not_found) {
+      f.error.code = codes::invalid_reference;
+      f.error.issues = {{"/vehicle_id", f.error.message}};
+    }
+    return std::unexpected(f);
+  }
+  if (!inline_setup) return *stored;
+  auto m = build_with_setup((*stored)->model.description, inline_values, values_at, mode, issues);
+  if (!m) return std::unexpected(issues.failure());
+  return std::make_shared<const Resolved>(Resolved{std::move(*m), (*stored)->vehicle_id, (*stored)->vehicle_version, {}, {}});
+}
+
+// ---- compute ----------------------------------------------------------------------------------
+
+Outcome Service::trim(std::string_view body) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  const json& req = *doc;
+  if (!req.is_object()) return fail_with(failure(codes::invalid_request, "the request must be a JSON object", {{"", "must be an object"}}));
+  Issues issues;
+  check_keys(req, {"vehicle", "vehicle_id", "setup", "setup_id", "setup_mode", "conditions", "track_id"}, "",
+             codes::invalid_request, issues);
+  auto track_id = read_id(req, "track_id", "", codes::invalid_request, issues, false);
+  std::vector<Condition> conditions;
+  if (auto cs = req.find("conditions"); cs != req.end()) {
+    if (!cs->is_array() || cs->empty()) {
+      issues.add(codes::invalid_request, "/conditions", "must be a non-empty array of conditions");
+    } else if (cs->size() > limits_.max_conditions) {
+      issues.add(codes::invalid_request, "/conditions",
+                 "has " + std::to_string(cs->size()) + " conditions; at most " + std::to_string(limits_.max_conditions) +
+                     " per request (a sweep covers grids)");
+    } else {
+      for (std::size_t i = 0; i < cs->size(); ++i) {
+        auto c = condition_from_json((*cs)[i], "/conditions/" + std::to_string(i));
+        if (!c) issues.add_error(c.error());
+        else conditions.push_back(*c);
+      }
+    }
+  } else if (!track_id) {
+    issues.add(codes::invalid_request, "/conditions", "is missing (or give track_id to trim a track's conditions)");
+  }
+  if (!issues.empty()) return fail_with(issues.failure());
+  if (track_id) {
+    auto t = db_.get_track(*track_id);
+    if (!t) {
+      if (t.error().code == storage::ErrorCode::not_found)
+        return fail_with(failure(codes::invalid_reference, t.error().message, {{"/track_id", t.error().message}}));
+      return fail_with(from_storage(t.error()));
+    }
+    if (!req.contains("conditions")) conditions = track_conditions(*t);
+    if (conditions.empty())
+      return fail_with(failure(codes::invalid_request, "track " + std::to_string(*track_id) + " has no conditions",
+                               {{"/track_id", "names a track without conditions"}}));
+  }
+  auto resolved = resolve(req);
+  if (!resolved) return fail_with(resolved.error());
+
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<TrimResult> trims;
+  trims.reserve(conditions.size());
+  for (const auto& c : conditions) trims.push_back(solve_trim((*resolved)->model, c));
+  const double duration = seconds_since(start);
+
+  json list = json::array();
+  for (const auto& t : trims) list.push_back(trim_to_json(t));
+  const std::string status = trims_status(trims);
+  storage::RunRow run;
+  run.kind = storage::RunKind::trim;
+  run.status = status;
+  run.request_json = std::string(body);
+  run.duration_s = duration;
+  run.vehicle_id = (*resolved)->vehicle_id;
+  run.vehicle_version = (*resolved)->vehicle_version;
+  run.setup_id = (*resolved)->setup_id;
+  run.setup_version = (*resolved)->setup_version;
+  run.track_id = track_id;
+  json out = {{"trims", std::move(list)}};
+  std::string text = out.dump();
+  run.result_json = stored_result(text, trims, limits_.max_stored_result_bytes);
+  const std::int64_t run_id = db_.record_run(std::move(run));
+
+  if (status == "ok") {
+    // The stored result is the trims; the reply adds the run's id (spliced: no second dump).
+    Reply r;
+    r.text = "{\"run_id\":" + std::to_string(run_id) + "," + text.substr(1);
+    return r;
+  }
+  std::vector<Issue> failed;
+  for (std::size_t i = 0; i < trims.size(); ++i)
+    if (!trims[i].ok())
+      failed.push_back({"/conditions/" + std::to_string(i),
+                        std::string(status_code(trims[i].status)) + ": " + trims[i].message});
+  const std::string msg = failed.size() == 1 ? "no equilibrium at " + failed[0].path + ": " + failed[0].message
+                                             : "no equilibrium at " + std::to_string(failed.size()) + " of " +
+                                                   std::to_string(trims.size()) + " conditions";
+  Failure f = failure(codes::no_equilibrium, msg, std::move(failed));
+  f.extra = std::move(out);
+  f.extra["run_id"] = run_id;
+  return fail_with(std::move(f));
+}
+
+Outcome Service::sweep(std::string_view body, bool csv) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  const json& req = *doc;
+  if (!req.is_object()) return fail_with(failure(codes::invalid_request, "the request must be a JSON object", {{"", "must be an object"}}));
+  Issues issues;
+  const std::string_view code = codes::invalid_sweep;
+  check_keys(req, {"vehicle", "vehicle_id", "setup", "setup_id", "setup_mode", "speed", "ax", "ay", "front_brake_share",
+                   "engine_brake_share", "name"},
+             "", code, issues);
+  Condition base;
+  if (auto v = read_number(req, "speed", "", code, issues, true)) base.speed = *v;
+  if (auto v = read_number(req, "front_brake_share", "", code, issues, false)) base.front_brake_share = *v;
+  if (auto v = read_number(req, "engine_brake_share", "", code, issues, false)) base.engine_brake_share = *v;
+  if (auto v = read_string(req, "name", "", code, issues, false)) base.name = *v;
+  std::size_t points = 1;
+  auto axis = [&](const char* key) {
+    SweepAxis a{0.0, 0.0, 0.0};
+    auto it = req.find(key);
+    const std::string at = std::string("/") + key;
+    if (it == req.end()) {
+      issues.add(code, at, "is missing: a number, or {\"from\", \"to\", \"step\"} in m/s^2");
+      return a;
+    }
+    if (it->is_number()) {
+      a.from = a.to = it->get<double>();
+      return a;
+    }
+    if (!it->is_object()) {
+      issues.add(code, at, "must be a number or {\"from\", \"to\", \"step\"}, not " + type_name(*it));
+      return a;
+    }
+    check_keys(*it, {"from", "to", "step"}, at, code, issues);
+    auto from = read_number(*it, "from", at, code, issues, true);
+    auto to = read_number(*it, "to", at, code, issues, true);
+    auto step = read_number(*it, "step", at, code, issues, false);
+    if (!from || !to) return a;
+    a.from = *from;
+    a.to = *to;
+    a.step = step.value_or(0.0);
+    if (a.step == 0.0 && a.from != a.to) {
+      issues.add(code, at + "/step", "must not be zero when from and to differ");
+      return a;
+    }
+    const double n = a.step == 0.0 ? 0.0 : std::floor((a.to - a.from) / a.step + 1e-9);
+    if (n < 0) {
+      issues.add(code, at + "/step", "goes away from \"to\"");
+      return a;
+    }
+    if (n > 1000) {
+      issues.add(code, at + "/step", "gives more than 1001 values; use a larger step");
+      return a;
+    }
+    points *= static_cast<std::size_t>(n) + 1;
+    return a;
+  };
+  const SweepAxis ax = axis("ax"), ay = axis("ay");
+  if (issues.empty() && points > limits_.max_sweep_points)
+    issues.add(code, "/ax", "the grid has " + std::to_string(points) + " points; at most " +
+                                std::to_string(limits_.max_sweep_points) + " per request");
+  if (issues.empty()) {
+    Condition check = base;
+    for (const auto& i : validate_condition(check))
+      if (i.path != "ax" && i.path != "ay") issues.add(code, "/" + i.path, i.message);
+  }
+  if (!issues.empty()) return fail_with(issues.failure());
+  auto resolved = resolve(req);
+  if (!resolved) return fail_with(resolved.error());
+
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<TrimResult> rows = solve_sweep((*resolved)->model, base, ax, ay);
+  const double duration = seconds_since(start);
+
+  json list = json::array();
+  for (const auto& t : rows) list.push_back(trim_to_json(t));
+  const std::string json_text = json{{"trims", std::move(list)}}.dump();
+  storage::RunRow run;
+  run.kind = storage::RunKind::sweep;
+  run.status = "ok";  // a sweep answers whatever its rows: failed points are rows with their status
+  run.request_json = std::string(body);
+  run.duration_s = duration;
+  run.vehicle_id = (*resolved)->vehicle_id;
+  run.vehicle_version = (*resolved)->vehicle_version;
+  run.setup_id = (*resolved)->setup_id;
+  run.setup_version = (*resolved)->setup_version;
+  run.result_json = stored_result(json_text, rows, limits_.max_stored_result_bytes);
+  const std::int64_t run_id = db_.record_run(std::move(run));
+
+  Reply r;
+  if (csv) {
+    r.text = trims_to_csv(rows);
+    r.content_type = "text/csv; charset=utf-8";
+  } else {
+    r.text = "{\"run_id\":" + std::to_string(run_id) + "," + json_text.substr(1);
+  }
+  return r;
+}
+
+// ---- runs -------------------------------------------------------------------------------------
+
+Outcome Service::list_runs(const QueryParams& query) {
+  storage::RunQuery q;
+  std::vector<Issue> bad;
+  auto number = [&](const std::string& name, const std::string& text, std::int64_t lo, std::int64_t hi) -> std::optional<std::int64_t> {
+    std::int64_t v = 0;
+    auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || end != text.data() + text.size() || v < lo || v > hi) {
+      bad.push_back({"", name + " must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                             " (got '" + text + "')"});
+      return std::nullopt;
+    }
+    return v;
+  };
+  constexpr std::int64_t kMaxId = INT64_MAX;
+  for (const auto& [name, value] : query) {
+    if (name == "limit") {
+      if (auto v = number(name, value, 1, 1000)) q.limit = static_cast<int>(*v);
+    } else if (name == "before") {
+      q.before_id = number(name, value, 1, kMaxId);
+    } else if (name == "vehicle_id") {
+      q.vehicle_id = number(name, value, 1, kMaxId);
+    } else if (name == "setup_id") {
+      q.setup_id = number(name, value, 1, kMaxId);
+    } else if (name == "track_id") {
+      q.track_id = number(name, value, 1, kMaxId);
+    } else if (name == "kind") {
+      q.kind = storage::kind_from_name(value);
+      if (!q.kind) bad.push_back({"", "kind must be trim, sweep or optimize (got '" + value + "')"});
+    } else {
+      bad.push_back({"", "'" + name + "' is not a parameter of this route (limit, before, kind, vehicle_id, setup_id, track_id)"});
+    }
+  }
+  if (!bad.empty()) return fail_with(failure(codes::invalid_query, bad[0].message, bad));
+  auto rows = db_.list_runs(q);
+  if (!rows) return fail_with(from_storage(rows.error()));
+  json list = json::array();
+  for (const auto& r : *rows) list.push_back(run_summary(r));
+  json next = rows->size() == static_cast<std::size_t>(q.limit) && !rows->empty() ? json(rows->back().id) : json(nullptr);
+  return ok({{"runs", list}, {"next_before", next}});
+}
+
+Outcome Service::get_run(std::int64_t id) {
+  auto row = db_.get_run(id);
+  if (!row) return fail_with(from_storage(row.error()));
+  return ok(run_json(*row));
+}
+
+// ---- export, import, seed ---------------------------------------------------------------------
+
+Outcome Service::export_database() {
+  auto snap = db_.snapshot();
+  if (!snap) return fail_with(from_storage(snap.error()));
+  Reply r;
+  r.text = database_document(*snap).dump();
+  return r;
+}
+
+Outcome Service::import_database(std::string_view body) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  auto snap = read_database_document(*doc);
+  if (!snap) return fail_with(snap.error());
+  if (auto r = db_.replace_all(*snap); !r) return fail_with(from_storage(r.error()));
+  {
+    std::lock_guard lock(cache_mutex_);
+    cache_.clear();  // ids now name other rows, perhaps at the same versions
+  }
+  return ok({{"imported",
+              {{"vehicles", snap->vehicles.size()},
+               {"setups", snap->setups.size()},
+               {"tracks", snap->tracks.size()},
+               {"runs", snap->runs.size()}}}});
+}
+
+std::expected<bool, Failure> Service::seed_if_new() {
+  auto pending = db_.seed_pending();
+  if (!pending) return std::unexpected(from_storage(pending.error()));
+  if (!*pending) return false;
+  auto snap = read_database_document(seed_document());
+  if (!snap) return std::unexpected(snap.error());
+  if (auto r = db_.replace_all(*snap); !r) return std::unexpected(from_storage(r.error()));
+  return true;
+}
+
+}  // namespace pitlane::api

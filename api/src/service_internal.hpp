@@ -1,0 +1,102 @@
+// Shared by the service's sources: reading request bodies field by field with JSON pointers, the
+// JSON of stored rows, and the validators that import reuses.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pitlane/api/codec.hpp"
+#include "pitlane/api/errors.hpp"
+#include "pitlane/api/service.hpp"
+#include "pitlane/storage/database.hpp"
+
+namespace pitlane::api::detail {
+
+using storage::Id;
+
+std::string escape_token(std::string_view token);
+std::string type_name(const json& j);
+
+// Issues collected over a whole body; the failure's code is the one all issues share, or
+// invalid_request when they are of different kinds (a bad condition and a bad setup).
+class Issues {
+ public:
+  void add(std::string_view code, std::string pointer, std::string message);
+  void add_error(const Error& error);  // a solver/codec error whose issue paths are pointers already
+  bool empty() const { return list_.empty(); }
+  std::size_t size() const { return list_.size(); }
+  Failure failure(std::string message = "") const;
+
+ private:
+  std::vector<Issue> list_;
+  std::string code_;
+};
+
+// Field readers on an object at pointer `at`; a problem becomes an issue of kind `code`.
+void check_keys(const json& object, std::initializer_list<std::string_view> allowed, const std::string& at,
+                std::string_view code, Issues& issues);
+std::optional<Id> read_id(const json& object, const char* key, const std::string& at, std::string_view code,
+                          Issues& issues, bool required);
+// An id that may be null: nullopt when absent or null; `present` says whether it was given.
+std::optional<Id> read_nullable_id(const json& object, const char* key, const std::string& at,
+                                   std::string_view code, Issues& issues, bool* present = nullptr);
+std::optional<std::string> read_string(const json& object, const char* key, const std::string& at,
+                                       std::string_view code, Issues& issues, bool required, bool non_empty = false);
+std::optional<double> read_number(const json& object, const char* key, const std::string& at, std::string_view code,
+                                  Issues& issues, bool required);
+
+// Stored JSON text back to JSON (null if the text is not JSON, which storage never writes).
+json parse_stored(const std::string& text);
+
+json vehicle_summary(const storage::VehicleRow& row);
+json vehicle_json(const storage::VehicleRow& row);
+json setup_json(const storage::SetupRow& row);
+json track_json(const storage::TrackRow& row);
+json run_summary(const storage::RunRow& row);
+json run_json(const storage::RunRow& row);
+
+// A vehicle body: the document itself, or {"vehicle": document, "version": n} (what GET returns,
+// read-only members allowed). Validated by vehicle_from_json and build_model.
+struct VehicleInput {
+  VehicleDescription description;
+  std::string document;  // canonical JSON text
+  std::optional<std::int64_t> version;
+  std::optional<Id> id;
+};
+std::optional<VehicleInput> read_vehicle_body(const json& body, const std::string& at, Issues& issues,
+                                              bool envelope_only = false);
+
+// A setup body {"name", "notes", "author", "parent_id", "values", "version"}, its values checked
+// against `vehicle` in pit-lane mode (when given), and the vehicle with them built.
+struct SetupInput {
+  storage::SetupFields fields;
+  Setup values;
+  bool parent_given = false;
+  std::optional<std::int64_t> version;
+  std::optional<Id> id, vehicle_id;
+};
+std::optional<SetupInput> read_setup_body(const json& body, const std::string& at, const VehicleDescription* vehicle,
+                                          Issues& issues);
+// Applies `setup` to `vehicle` and builds the model; issues point under `values_at`.
+std::optional<Model> build_with_setup(const VehicleDescription& vehicle, const Setup& setup,
+                                      const std::string& values_at, SetupMode mode, Issues& issues);
+
+// A track body {"name", "notes", "conditions", "targets", "constraints"}.
+struct TrackInput {
+  storage::TrackFields fields;
+  std::vector<Condition> conditions;
+  std::optional<std::int64_t> version;
+  std::optional<Id> id;
+};
+std::optional<TrackInput> read_track_body(const json& body, const std::string& at, Issues& issues);
+std::vector<Condition> track_conditions(const storage::TrackRow& row);
+
+// The whole-database document of export, checked entirely (import, and the seed).
+std::expected<storage::Snapshot, Failure> read_database_document(const json& doc);
+json database_document(const storage::Snapshot& snapshot);
+// The seed: the reference bike, the paper's reference setup, the paper's cases as a track.
+json seed_document();
+
+}  // namespace pitlane::api::detail

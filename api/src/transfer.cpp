@@ -1,0 +1,289 @@
+// The whole database as one JSON document (export), its complete validation before anything is
+// written (import), and the seed of a new database built as such a document.
+#include <map>
+#include <set>
+
+#include "pitlane/api/reference.hpp"
+#include "service_internal.hpp"
+
+namespace pitlane::api::detail {
+
+namespace {
+
+constexpr std::string_view kFormat = "pitlane-database";
+constexpr int kFormatVersion = 1;
+constexpr std::size_t kMaxReportedIssues = 200;  // a broken file of thousands of rows: the first ones say enough
+
+std::string timestamp(const json& o, const char* key, const std::string& at, Issues& issues) {
+  auto s = read_string(o, key, at, codes::invalid_import, issues, false);
+  return s ? *s : storage::now_iso8601();
+}
+
+std::int64_t version_of(const json& o, const std::string& at, Issues& issues) {
+  if (!o.contains("version")) return 1;
+  return read_id(o, "version", at, codes::invalid_import, issues, true).value_or(1);
+}
+
+}  // namespace
+
+json database_document(const storage::Snapshot& snap) {
+  json vehicles = json::array(), setups = json::array(), tracks = json::array(), runs = json::array();
+  for (const auto& v : snap.vehicles) vehicles.push_back(vehicle_json(v));
+  for (const auto& s : snap.setups) setups.push_back(setup_json(s));
+  for (const auto& t : snap.tracks) tracks.push_back(track_json(t));
+  for (const auto& r : snap.runs) runs.push_back(run_json(r));
+  return {{"format", kFormat},
+          {"format_version", kFormatVersion},
+          {"schema_version", snap.schema_version},
+          {"exported_at", storage::now_iso8601()},
+          {"vehicles", vehicles},
+          {"setups", setups},
+          {"tracks", tracks},
+          {"runs", runs}};
+}
+
+std::expected<storage::Snapshot, Failure> read_database_document(const json& doc) {
+  Issues issues;
+  const std::string_view code = codes::invalid_import;
+  if (!doc.is_object())
+    return std::unexpected(failure(code, "an import is a JSON object as GET /export writes it", {{"", "must be an object"}}));
+  check_keys(doc, {"format", "format_version", "schema_version", "exported_at", "vehicles", "setups", "tracks", "runs"}, "",
+             code, issues);
+  if (auto f = read_string(doc, "format", "", code, issues, true); f && *f != kFormat)
+    issues.add(code, "/format", "must be \"" + std::string(kFormat) + "\"");
+  if (auto v = read_id(doc, "format_version", "", code, issues, true); v && *v != kFormatVersion)
+    issues.add(code, "/format_version", "version " + std::to_string(*v) + " is not one this server reads (1)");
+  auto list = [&](const char* key) -> const json* {
+    auto it = doc.find(key);
+    if (it == doc.end()) return nullptr;  // an absent list is an empty one
+    if (!it->is_array()) {
+      issues.add(code, std::string("/") + key, "must be an array, not " + type_name(*it));
+      return nullptr;
+    }
+    return &*it;
+  };
+  storage::Snapshot snap;
+
+  // Vehicles first: setups are checked against them.
+  std::map<Id, VehicleDescription> vehicles;
+  if (const json* vs = list("vehicles")) {
+    for (std::size_t i = 0; i < vs->size(); ++i) {
+      const std::string at = "/vehicles/" + std::to_string(i);
+      const json& v = (*vs)[i];
+      if (!v.is_object()) {
+        issues.add(code, at, "must be an object {id, version, vehicle, ...}");
+        continue;
+      }
+      auto id = read_id(v, "id", at, code, issues, true);
+      const auto version = version_of(v, at, issues);
+      Issues vehicle_issues;
+      auto in = read_vehicle_body(v, at, vehicle_issues, true);
+      if (!vehicle_issues.empty())
+        for (const auto& x : vehicle_issues.failure().error.issues) issues.add(code, x.path, x.message);
+      if (!id || !in) continue;
+      if (vehicles.count(*id)) {
+        issues.add(code, at + "/id", "vehicle id " + std::to_string(*id) + " appears twice");
+        continue;
+      }
+      vehicles[*id] = in->description;
+      snap.vehicles.push_back({*id, in->description.name, in->document, version, timestamp(v, "created_at", at, issues),
+                               timestamp(v, "updated_at", at, issues)});
+    }
+  }
+
+  std::map<Id, Id> setup_vehicle;  // setup id -> its vehicle
+  std::map<Id, std::optional<Id>> setup_parent;
+  std::map<Id, std::string> setup_at;
+  if (const json* ss = list("setups")) {
+    for (std::size_t i = 0; i < ss->size(); ++i) {
+      const std::string at = "/setups/" + std::to_string(i);
+      const json& s = (*ss)[i];
+      if (!s.is_object()) {
+        issues.add(code, at, "must be an object {id, vehicle_id, name, values, ...}");
+        continue;
+      }
+      auto id = read_id(s, "id", at, code, issues, true);
+      auto vehicle_id = read_id(s, "vehicle_id", at, code, issues, true);
+      const auto version = version_of(s, at, issues);
+      const VehicleDescription* vehicle = nullptr;
+      if (vehicle_id) {
+        auto it = vehicles.find(*vehicle_id);
+        if (it != vehicles.end()) vehicle = &it->second;
+        else issues.add(code, at + "/vehicle_id", "names no vehicle of this document");
+      }
+      Issues setup_issues;
+      auto in = read_setup_body(s, at, vehicle, setup_issues);
+      if (!setup_issues.empty())
+        for (const auto& x : setup_issues.failure().error.issues) issues.add(code, x.path, x.message);
+      if (!id || !vehicle_id || !in) continue;
+      if (setup_vehicle.count(*id)) {
+        issues.add(code, at + "/id", "setup id " + std::to_string(*id) + " appears twice");
+        continue;
+      }
+      setup_vehicle[*id] = *vehicle_id;
+      setup_parent[*id] = in->fields.parent_id;
+      setup_at[*id] = at;
+      snap.setups.push_back({*id, *vehicle_id, in->fields.parent_id, in->fields.name, in->fields.notes, in->fields.author,
+                             in->fields.values_json, version, timestamp(s, "created_at", at, issues),
+                             timestamp(s, "updated_at", at, issues)});
+    }
+  }
+  // Parents: present, of the same vehicle, and no setup its own ancestor.
+  for (const auto& [id, parent] : setup_parent) {
+    if (!parent) continue;
+    const std::string at = setup_at[id] + "/parent_id";
+    auto p = setup_vehicle.find(*parent);
+    if (p == setup_vehicle.end()) {
+      issues.add(code, at, "names no setup of this document");
+      continue;
+    }
+    if (p->second != setup_vehicle[id]) {
+      issues.add(code, at, "names a setup of another vehicle");
+      continue;
+    }
+    std::set<Id> seen = {id};
+    for (std::optional<Id> at_id = parent; at_id; at_id = setup_parent.count(*at_id) ? setup_parent[*at_id] : std::nullopt) {
+      if (!seen.insert(*at_id).second) {
+        issues.add(code, at, "makes the history a loop");
+        break;
+      }
+    }
+  }
+
+  std::set<Id> tracks;
+  if (const json* ts = list("tracks")) {
+    for (std::size_t i = 0; i < ts->size(); ++i) {
+      const std::string at = "/tracks/" + std::to_string(i);
+      const json& t = (*ts)[i];
+      if (!t.is_object()) {
+        issues.add(code, at, "must be an object {id, name, conditions, ...}");
+        continue;
+      }
+      auto id = read_id(t, "id", at, code, issues, true);
+      const auto version = version_of(t, at, issues);
+      Issues track_issues;
+      auto in = read_track_body(t, at, track_issues);
+      if (!track_issues.empty())
+        for (const auto& x : track_issues.failure().error.issues) issues.add(code, x.path, x.message);
+      if (!id || !in) continue;
+      if (!tracks.insert(*id).second) {
+        issues.add(code, at + "/id", "track id " + std::to_string(*id) + " appears twice");
+        continue;
+      }
+      snap.tracks.push_back({*id, in->fields.name, in->fields.notes, in->fields.conditions_json, in->fields.targets_json,
+                             in->fields.constraints_json, version, timestamp(t, "created_at", at, issues),
+                             timestamp(t, "updated_at", at, issues)});
+    }
+  }
+
+  std::set<Id> runs;
+  if (const json* rs = list("runs")) {
+    for (std::size_t i = 0; i < rs->size(); ++i) {
+      const std::string at = "/runs/" + std::to_string(i);
+      const json& r = (*rs)[i];
+      if (!r.is_object()) {
+        issues.add(code, at, "must be an object {id, kind, status, request, result, ...}");
+        continue;
+      }
+      check_keys(r, {"id", "kind", "status", "request", "result", "duration_s", "created_at", "vehicle_id", "vehicle_version",
+                     "setup_id", "setup_version", "track_id"},
+                 at, code, issues);
+      storage::RunRow row;
+      auto id = read_id(r, "id", at, code, issues, true);
+      if (auto k = read_string(r, "kind", at, code, issues, true)) {
+        if (auto kind = storage::kind_from_name(*k)) row.kind = *kind;
+        else issues.add(code, at + "/kind", "must be trim, sweep or optimize");
+      }
+      if (auto s = read_string(r, "status", at, code, issues, true)) row.status = *s;
+      if (auto d = read_number(r, "duration_s", at, code, issues, false)) row.duration_s = *d;
+      row.created_at = timestamp(r, "created_at", at, issues);
+      row.request_json = r.contains("request") ? r["request"].dump() : "null";
+      row.result_json = r.contains("result") ? r["result"].dump() : "null";
+      auto ref = [&](const char* key, auto&& exists) -> std::optional<Id> {
+        auto v = read_nullable_id(r, key, at, code, issues);
+        if (v && !exists(*v)) issues.add(code, at + "/" + key, "names no row of this document (null if it is gone)");
+        return v;
+      };
+      row.vehicle_id = ref("vehicle_id", [&](Id x) { return vehicles.count(x) > 0; });
+      row.setup_id = ref("setup_id", [&](Id x) { return setup_vehicle.count(x) > 0; });
+      row.track_id = ref("track_id", [&](Id x) { return tracks.count(x) > 0; });
+      row.vehicle_version = read_nullable_id(r, "vehicle_version", at, code, issues);
+      row.setup_version = read_nullable_id(r, "setup_version", at, code, issues);
+      if (!id) continue;
+      if (!runs.insert(*id).second) {
+        issues.add(code, at + "/id", "run id " + std::to_string(*id) + " appears twice");
+        continue;
+      }
+      row.id = *id;
+      snap.runs.push_back(std::move(row));
+    }
+  }
+
+  if (!issues.empty()) {
+    Failure f = issues.failure();
+    f.error.code = std::string(code);
+    const std::size_t total = f.error.issues.size();
+    f.error.message = "the import has " + std::to_string(total) + " problem(s); nothing was changed";
+    if (total > kMaxReportedIssues) {
+      f.error.issues.resize(kMaxReportedIssues);
+      f.error.message += " (the first " + std::to_string(kMaxReportedIssues) + " are listed)";
+    }
+    return std::unexpected(f);
+  }
+  return snap;
+}
+
+json seed_document() {
+  const std::string now = storage::now_iso8601();
+  json vehicle = parse_stored(std::string(reference_vehicle_json()));
+  // The seed paper's reference setup (data/reference/paper-cases.json, "reference_setup").
+  const json reference_setup = {
+      {"fork.spring.preload", 160},    {"fork.spring.stiffness", 20000}, {"fork.offset_x", 0.034},
+      {"fork.offset_z", 0.504},        {"shock.spring.preload", 997},    {"transmission.pinion_x", 0.084},
+      {"transmission.pinion_z", 0.0},
+  };
+  // The paper's four optimisation cases as one track: their conditions (named as in the paper's
+  // calibration rows) and targets. The independents of each case go in an optimisation request.
+  const json conditions = json::array({
+      {{"name", "static"}, {"speed", 0}, {"ax", 0}, {"ay", 0}},
+      {{"name", "braking 60"}, {"speed", 60}, {"ax", -8}, {"ay", 0}, {"front_brake_share", 1.0}},
+      {{"name", "corner exit"}, {"speed", 30}, {"ax", 5}, {"ay", 6}},
+      {{"name", "braking 50"}, {"speed", 50}, {"ax", -8}, {"ay", 0}, {"front_brake_share", 1.0}},
+  });
+  const json targets = json::array({
+      {{"condition", "braking 60"}, {"quantity", "normal_trail"}, {"value", 0.083}},  // case 1
+      {{"condition", "static"}, {"quantity", "caster"}, {"value", 0.42}},             // case 2
+      {{"condition", "static"}, {"quantity", "normal_trail"}, {"value", 0.080}},      // case 2
+      {{"condition", "corner exit"}, {"quantity", "squat_angle"}, {"value", 0.35}},   // case 3
+      {{"condition", "braking 50"}, {"quantity", "front_travel"}, {"value", 0.11}},   // case 4
+  });
+  const json constraints = json::array();
+  return {{"format", kFormat},
+          {"format_version", kFormatVersion},
+          {"vehicles", json::array({{{"id", 1}, {"version", 1}, {"created_at", now}, {"updated_at", now}, {"vehicle", vehicle}}})},
+          {"setups", json::array({{{"id", 1},
+                                   {"vehicle_id", 1},
+                                   {"parent_id", nullptr},
+                                   {"name", "reference setup (seed paper)"},
+                                   {"notes", "The seed paper's reference setup, the starting point of its four cases."},
+                                   {"author", "pitlane seed"},
+                                   {"values", reference_setup},
+                                   {"version", 1},
+                                   {"created_at", now},
+                                   {"updated_at", now}}})},
+          {"tracks", json::array({{{"id", 1},
+                                   {"name", "seed paper cases"},
+                                   {"notes", "Case 1: normal trail braking from 60 m/s at 8 m/s^2 (0.0795 -> 0.083 m). "
+                                             "Case 2: caster 0.42 rad and normal trail 0.080 m at rest. Case 3: squat angle "
+                                             "0.35 rad on corner exit (30 m/s, ax 5, ay 6). Case 4: front travel 0.11 m "
+                                             "braking from 50 m/s at 8 m/s^2."},
+                                   {"conditions", conditions},
+                                   {"targets", targets},
+                                   {"constraints", constraints},
+                                   {"version", 1},
+                                   {"created_at", now},
+                                   {"updated_at", now}}})},
+          {"runs", json::array()}};
+}
+
+}  // namespace pitlane::api::detail
