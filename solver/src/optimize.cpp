@@ -304,6 +304,9 @@ Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const Optimizatio
   app->Options()->SetIntegerValue("max_iter", req.max_iterations);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   app->Options()->SetStringValue("option_file_name", "");  // no stray ipopt.opt from the working directory
+  // Each call into Debian's MUMPS costs a fixed overhead far above the work of these tiny KKT
+  // systems (a few unknowns): no iterative refinement unless the residual asks for it.
+  app->Options()->SetIntegerValue("min_refinement_steps", 0);
   if (req.derivative_test) {
     app->Options()->SetStringValue("derivative_test", "first-order");
     app->Options()->SetNumericValue("derivative_test_tol", 1e-5);
