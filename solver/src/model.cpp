@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "model_build.hpp"
+#include "path_walker.hpp"
 #include "suspension.hpp"
 
 namespace pitlane {
@@ -44,45 +45,7 @@ std::string fmt_num(double v) {
   return s.str();
 }
 
-// Walks the schema keeping the dotted path; calls `on_number` / `on_integer` for every field.
-struct PathWalker {
-  std::vector<std::string> stack;
-  std::function<void(const std::string&, double&, Unit, Check)> on_number;
-  std::function<void(const std::string&, int&, Check)> on_integer;
-  std::function<void(const std::string&, std::vector<RateBreak>&)> on_breaks;
-  std::function<void(const std::string&, std::vector<double>&)> on_numbers;
-
-  std::string path(const char* leaf) const {
-    std::string p;
-    for (const auto& s : stack) p += s + ".";
-    return p + leaf;
-  }
-  void number(const char* name, double& v, Unit u, Check c) {
-    if (on_number) on_number(path(name), v, u, c);
-  }
-  void integer(const char* name, int& v, Check c) {
-    if (on_integer) on_integer(path(name), v, c);
-  }
-  void text(const char*, std::string&) {}
-  template <class F>
-  void section(const char* name, F&& fn) {
-    stack.emplace_back(name);
-    fn();
-    stack.pop_back();
-  }
-  template <class F>
-  void optional_section(const char* name, bool& present, F&& fn) {
-    if (present) section(name, fn);
-  }
-  void choice(const char*, int&, std::initializer_list<const char*>) {}
-  void numbers(const char* name, std::vector<double>& v, Unit) {
-    if (on_numbers) on_numbers(path(name), v);
-  }
-  void breaks(const char* name, std::vector<RateBreak>& b) {
-    if (on_breaks) on_breaks(path(name), b);
-  }
-  void adjustables(const char*, std::vector<Adjustable>&) {}
-};
+using Walker = pitlane::PathWalker<double>;
 
 struct ParamRef {
   double* number = nullptr;
@@ -93,7 +56,7 @@ struct ParamRef {
 
 std::map<std::string, ParamRef> registry(VehicleDescription& v) {
   std::map<std::string, ParamRef> out;
-  PathWalker w;
+  Walker w;
   w.on_number = [&](const std::string& p, double& x, Unit u, Check c) { out[p] = ParamRef{&x, nullptr, u, c}; };
   w.on_integer = [&](const std::string& p, int& x, Check c) {
     if (p != "schema_version") out[p] = ParamRef{nullptr, &x, Unit::count, c};
@@ -284,7 +247,7 @@ void check_spring(const Spring& s, double stroke, const std::string& path, std::
 std::vector<Issue> validate_fields(const VehicleDescription& vehicle) {
   VehicleDescription v = vehicle;
   std::vector<Issue> issues;
-  PathWalker w;
+  Walker w;
   w.on_number = [&](const std::string& p, double& x, Unit, Check c) {
     if (!std::isfinite(x))
       issues.push_back({p, "must be a finite number"});

@@ -20,7 +20,7 @@
 #include <set>
 
 #include "pitlane/solver/sensitivity.hpp"
-#include "promote.hpp"
+#include "path_walker.hpp"
 
 namespace pitlane {
 
@@ -53,11 +53,7 @@ class Evaluator {
             std::vector<Measure> measures)
       : base_model_(base), vehicle_(base.description), conditions_(conditions), paths_(std::move(paths)),
         measures_(std::move(measures)) {
-    for (const auto& p : paths_) {
-      promote::Finder<double> finder{{}, p};
-      visit_vehicle(finder, vehicle_);
-      slots_.push_back(finder.found);  // the request was validated: every path is a number
-    }
+    for (const auto& p : paths_) slots_.push_back(find_number(vehicle_, p));  // validated: all numbers
   }
 
   // Trims at p (and d measure / d p with `gradients`); false when the vehicle is invalid there or

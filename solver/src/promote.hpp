@@ -8,6 +8,7 @@
 
 #include "dual.hpp"
 #include "model_build.hpp"
+#include "path_walker.hpp"
 #include "pitlane/solver/model.hpp"
 #include "suspension.hpp"
 
@@ -86,51 +87,6 @@ struct Player {
   void adjustables(const char*, std::vector<Adjustable>&) {}
 };
 
-// Finds the numeric fields of a description of scalar S by dotted path.
-template <class S>
-struct Finder {
-  std::vector<std::string> stack;
-  const std::string& wanted;
-  S* found = nullptr;
-  bool integer_found = false;
-
-  std::string path(const char* leaf) const {
-    std::string p;
-    for (const auto& s : stack) p += s + ".";
-    return p + leaf;
-  }
-  void number(const char* name, S& v, Unit, Check) {
-    if (path(name) == wanted) found = &v;
-  }
-  void integer(const char* name, int&, Check) {
-    if (path(name) == wanted) integer_found = true;
-  }
-  void text(const char*, std::string&) {}
-  template <class F>
-  void section(const char* name, F&& fn) {
-    stack.emplace_back(name);
-    fn();
-    stack.pop_back();
-  }
-  template <class F>
-  void optional_section(const char* name, bool& present, F&& fn) {
-    if (present) section(name, fn);
-  }
-  void choice(const char*, int&, std::initializer_list<const char*>) {}
-  void numbers(const char* name, std::vector<S>& v, Unit) {
-    for (size_t i = 0; i < v.size(); ++i)
-      if (path(name) + "." + std::to_string(i) == wanted) found = &v[i];
-  }
-  void breaks(const char* name, std::vector<RateBreakT<S>>& b) {
-    for (size_t i = 0; i < b.size(); ++i) {
-      const std::string base = path(name) + "." + std::to_string(i) + ".";
-      if (base + "travel" == wanted) found = &b[i].travel;
-      if (base + "stiffness" == wanted) found = &b[i].stiffness;
-    }
-  }
-  void adjustables(const char*, std::vector<Adjustable>&) {}
-};
-
 // The model of dual-number parameters: parameter k of `paths` seeds direction k. Returns false
 // (with `bad` set) when a path is not a continuous numeric parameter.
 template <int N>
@@ -146,13 +102,12 @@ bool promote_model(const Model& m, const std::vector<std::string>& paths, ModelT
   out.description.adjustables = m.description.adjustables;
   out.description.has_rear_linkage = m.description.has_rear_linkage;
   for (size_t k = 0; k < paths.size(); ++k) {
-    Finder<D> finder{{}, paths[k]};
-    visit_vehicle(finder, out.description);
-    if (!finder.found) {
+    D* slot = find_number(out.description, paths[k]);
+    if (!slot) {
       bad = paths[k];
       return false;
     }
-    finder.found->d[k] = 1.0;
+    slot->d[k] = 1.0;
   }
   derive(out);
   out.gravity = m.gravity;
