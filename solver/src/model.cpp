@@ -364,7 +364,10 @@ Result<Model> rebuild_model(const Model& previous, const VehicleDescription& veh
   Model m = basic_model(vehicle);
   std::vector<Issue> issues;
   rear_setup(m, issues, previous.swingarm_angle_extended);
-  if (!issues.empty()) return fail("invalid_vehicle", issues[0].message, std::move(issues));
+  if (!issues.empty()) {
+    const std::string message = issues[0].message;  // before the issues are moved into the error
+    return fail("invalid_vehicle", message, std::move(issues));
+  }
   return m;
 }
 

@@ -147,3 +147,29 @@ TEST(RearGeometry, LeverRatioIsTheDerivativeOfTheShockLength) {
 
 }  // namespace
 }  // namespace pitlane::test
+
+namespace pitlane::test {
+namespace {
+
+// The optimiser's cheap rebuild refuses a geometry that cannot close (and reports it) instead of
+// building a model from it.
+TEST(RebuildModel, RefusesALinkageThatCannotCloseAndMatchesAFullBuild) {
+  const VehicleDescription v = reference_vehicle();
+  const Model m = model_of(v);
+  VehicleDescription bad = v;
+  bad.rear_linkage.rod_length = 0.30;
+  auto r = rebuild_model(m, bad);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, "invalid_vehicle");
+  EXPECT_FALSE(r.error().message.empty());
+  VehicleDescription other = v;
+  other.rear_linkage.rod_length = 0.101;
+  other.adjustables.clear();
+  auto fast = rebuild_model(m, other);
+  ASSERT_TRUE(fast.has_value());
+  const Model full = model_of(other);
+  EXPECT_NEAR(fast->swingarm_angle_extended, full.swingarm_angle_extended, 1e-12);
+}
+
+}  // namespace
+}  // namespace pitlane::test
