@@ -80,14 +80,24 @@ Unit unit_of(VehicleDescription& v, const std::string& path) {
   return Unit::none;
 }
 
-// A change in workshop terms, where the hardware makes it one.
-std::string workshop(const VehicleDescription& v, const std::string& path, double before, double after) {
+// A change in workshop terms, where the hardware makes it one. Preload as a length: the force over
+// the rate, before (base vehicle) and after (the optimised one, whose rate may have changed too).
+std::string workshop(const VehicleDescription& v, const VehicleDescription& after_v, const std::string& path,
+                     double before, double after) {
   const double d = after - before;
   if (std::abs(d) < 1e-12) return "unchanged";
-  if (path == "fork.spring.preload" && v.fork.spring.stiffness > 0)
-    return fmt::format("{:+.1f} mm of preload at {:.1f} N/mm", 1e3 * d / v.fork.spring.stiffness, v.fork.spring.stiffness * 1e-3);
-  if (path == "shock.spring.preload" && v.shock.spring.stiffness > 0)
-    return fmt::format("{:+.1f} mm of preload at {:.1f} N/mm", 1e3 * d / v.shock.spring.stiffness, v.shock.spring.stiffness * 1e-3);
+  auto preload = [&](double k0, double k1) {
+    if (!(k0 > 0 && k1 > 0)) return std::string();
+    const double mm = 1e3 * (after / k1 - before / k0);
+    return k0 == k1 ? fmt::format("{:+.1f} mm of preload at {:.1f} N/mm", mm, k1 * 1e-3)
+                    : fmt::format("{:+.1f} mm of preload ({:.1f} mm on the new {:.1f} N/mm spring)", mm, 1e3 * after / k1,
+                                  k1 * 1e-3);
+  };
+  if (path == "fork.spring.preload") return preload(v.fork.spring.stiffness, after_v.fork.spring.stiffness);
+  if (path == "shock.spring.preload") return preload(v.shock.spring.stiffness, after_v.shock.spring.stiffness);
+  if (path == "fork.spring.stiffness")
+    return fmt::format("fit {:.1f} N/mm springs in each leg ({:.1f} N/mm together)", after * 0.5e-3, after * 1e-3);
+  if (path == "shock.spring.stiffness") return fmt::format("fit a {:.1f} N/mm shock spring", after * 1e-3);
   if (path == "fork.offset_z")
     return d < 0 ? fmt::format("fork {:.1f} mm higher in the clamps (legs slid up, front lower)", -1e3 * d)
                  : fmt::format("fork {:.1f} mm lower in the clamps (front higher)", 1e3 * d);
@@ -107,7 +117,7 @@ void print_table(VehicleDescription& vehicle, const OptimizationResult& r) {
     const auto du = api::display_unit(u);
     const std::string label = i.path + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
     fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, display(i.path, u, i.initial), display(i.path, u, i.optimized),
-               display(i.path, u, i.settable), workshop(vehicle, i.path, i.initial, i.settable));
+               display(i.path, u, i.settable), workshop(vehicle, r.optimized_vehicle, i.path, i.initial, i.settable));
   }
   auto measures = [&](const char* title, const std::vector<MeasureResult>& ms, bool target) {
     if (ms.empty()) return;

@@ -542,6 +542,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     return m;
   };
   std::vector<std::vector<double>> choices(paths.size());
+  std::vector<bool> discrete(paths.size(), false);
   for (size_t j = 0; j < paths.size(); ++j) {
     const Independent& ind = req.independents[j];
     // The hardware's grid: the request's, else the vehicle's adjustable (its grid starts at its min).
@@ -559,6 +560,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       choices[j] = {p_opt[j]};
       continue;
     }
+    discrete[j] = true;
     const double near = nearest_settable(a, p_opt[j]);
     double other = near;
     if (!a.values.empty()) {
@@ -602,6 +604,38 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     }
   }
   if (!any_settable) best_p = p_opt;
+  // With the discrete hardware set, the continuous independents (preloads) take up what the
+  // snapping lost: the same problem over them alone, from the base setup.
+  const bool some_discrete = std::count(discrete.begin(), discrete.end(), true) > 0;
+  const bool some_continuous = std::count(discrete.begin(), discrete.end(), false) > 0;
+  if (any_settable && some_discrete && some_continuous && best_merit > 0.0 && !out.timed_out) {
+    VehicleDescription fixed = base;
+    OptimizationRequest sub = req;
+    sub.independents.clear();
+    std::vector<size_t> map;
+    for (size_t j = 0; j < paths.size(); ++j) {
+      if (discrete[j]) {
+        (void)set_parameter(fixed, paths[j], best_p[j]);
+      } else {
+        Independent ind = req.independents[j];
+        ind.initial = p0[j];
+        sub.independents.push_back(ind);
+        map.push_back(j);
+      }
+    }
+    sub.mode = SetupMode::development;  // already checked against the adjustables
+    sub.time_limit = std::max(0.05, req.time_limit - std::chrono::duration<double>(Clock::now() - started).count());
+    sub.derivative_test = false;
+    if (auto polished = optimize(fixed, sub)) {
+      std::vector<double> p = best_p;
+      for (size_t k = 0; k < map.size(); ++k) p[map[k]] = polished->independents[k].optimized;
+      if (ev.evaluate(p, false) && merit(ev.values()) < best_merit) {
+        best_merit = merit(ev.values());
+        best_p = p;
+      }
+      iterations += polished->iterations;
+    }
+  }
   ev.evaluate(best_p, false);
   const std::vector<double> settable_values = ev.values();
   res.trims_after = ev.trims();
