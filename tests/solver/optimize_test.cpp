@@ -140,6 +140,20 @@ TEST(Optimize, SnapsToSettableValuesAndReportsHonestTrims) {
   for (const auto& t : r->targets) EXPECT_EQ(t.achieved_settable, r->trims_after[0][*quantity_by_name(t.quantity)]);
 }
 
+// Case 4 snaps the fork spring to the 1 N/mm catalogue; the preload (continuous) then takes up the
+// difference, so the settable setup still reaches the target.
+TEST(Optimize, ContinuousIndependentsMakeUpForSnappedOnes) {
+  const VehicleDescription v = reference_vehicle();
+  auto r = optimize(v, read_case(4));
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  const auto& k = r->independents[1];
+  ASSERT_EQ(k.path, "fork.spring.stiffness");
+  EXPECT_NE(k.settable, k.optimized);                    // it did snap
+  EXPECT_NEAR(std::fmod(k.settable, 1000.0), 0.0, 1e-9);  // onto the catalogue
+  EXPECT_TRUE(r->targets[0].satisfied);
+  EXPECT_LE(std::abs(r->targets[0].achieved_settable - 0.11), 1e-4 * 0.11);
+}
+
 TEST(Optimize, TimeLimitStopsWithTheBestSoFar) {
   OptimizationRequest req = read_case(4);
   req.time_limit = 1e-6;
