@@ -146,3 +146,44 @@ TEST(cli, sweep_json_and_table) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(cli, optimize_a_paper_case_as_json_and_as_a_table) {
+  const std::string req = std::string(PITLANE_DATA_DIR) + "/cases/case2.json";
+  const Process j = run("optimize --request " + req + " --json");
+  ASSERT_EQ(j.code, 0) << j.out;
+  const auto r = nlohmann::json::parse(j.out);
+  EXPECT_EQ(r["status"], "optimal");
+  ASSERT_EQ(r["independents"].size(), 2u);
+  for (const char* key : {"targets", "constraints", "trims_before", "trims_after", "sensitivities", "iterations", "time"})
+    EXPECT_TRUE(r.contains(key)) << key;
+  EXPECT_NEAR(r["targets"][0]["achieved_continuous"].get<double>(), 0.42, 1e-4 * 0.42);
+  const Process t = run("optimize --request " + req);
+  EXPECT_EQ(t.code, 0);
+  EXPECT_NE(t.out.find("higher in the clamps"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("+1 mm of fork.offset_z gives"), std::string::npos) << t.out;
+}
+
+TEST(cli, optimize_refuses_a_bad_request_with_pointers) {
+  const std::string bad = temp_file("bad-request.json", R"({"conditions": [{"name": "s", "speed": 0}],
+    "independents": [{"path": "frame.mass", "min": 100, "max": 200}], "targets": [{"condition": "s", "quantity": "caster", "value": 0.4}],
+    "typo": 1})");
+  const Process r = run("optimize --request " + bad);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("/typo"), std::string::npos) << r.out;
+}
+
+TEST(cli, calibrate_writes_a_vehicle_that_loads_again) {
+  const std::string req = temp_file("cal.json", std::string(R"({"vehicle": ")") + PITLANE_DATA_DIR +
+      R"(/vehicles/reference-sport.json", "mode": "development", "conditions": [{"name": "static", "speed": 0}],
+      "independents": [{"path": "steering_head.rake", "min": 0.40, "max": 0.50}],
+      "targets": [{"condition": "static", "quantity": "caster", "value": 0.45}]})");
+  const std::string out = ::testing::TempDir() + "/calibrated.json";
+  const Process r = run("calibrate --request " + req + " --write " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto t = nlohmann::json::parse(run("trim --vehicle " + out + " --speed 0 --ax 0 --ay 0 --json").out);
+  EXPECT_NEAR(t["quantities"]["caster"].get<double>(), 0.45, 1e-6);
+}
+
+}  // namespace
