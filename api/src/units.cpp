@@ -3,6 +3,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 namespace pitlane::api {
@@ -26,6 +27,16 @@ DisplayUnit display_unit(Unit si) {
 DisplayUnit display_unit_for(std::string_view quantity, Unit si) {
   if (quantity.ends_with("grip_usage") || quantity.ends_with("slip_ratio")) return {"%", 100.0};
   return display_unit(si);
+}
+
+std::string format_display(std::string_view quantity, Unit si_unit, double si_value) {
+  const auto du = display_unit_for(quantity, si_unit);
+  const double v = si_value * du.factor;
+  const double a = std::abs(v);
+  const int digits = a >= 1000 ? 0 : a >= 100 ? 1 : a >= 10 ? 2 : 3;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, a < 0.5 * std::pow(10.0, -digits) ? 0.0 : v);
+  return buf;
 }
 
 Result<double> parse_with_unit(std::string_view text, InputKind kind) {

@@ -38,15 +38,6 @@ Result<double> parse_arg(const std::string& text, api::InputKind kind, const cha
   return v;
 }
 
-std::string fmt_display(std::string_view name, Unit unit, double si) {
-  const auto du = api::display_unit_for(name, unit);
-  const double v = si * du.factor;
-  const double a = std::abs(v);
-  const int digits = a >= 1000 ? 0 : a >= 100 ? 1 : a >= 10 ? 2 : 3;
-  if (a < 0.5 * std::pow(10.0, -digits)) return fmt::format("{:.{}f}", 0.0, digits);  // no "-0.000"
-  return fmt::format("{:.{}f}", v, digits);
-}
-
 void print_condition(const Condition& c) {
   fmt::print("condition   speed {:.2f} m/s ({:.1f} km/h), ax {:.2f} m/s^2 ({:.3f} g), ay {:.2f} m/s^2 ({:.3f} g)\n", c.speed,
              c.speed * 3.6, c.ax, c.ax / 9.80665, c.ay, c.ay / 9.80665);
@@ -91,7 +82,7 @@ void print_trim_table(const Model& model, const TrimResult& t) {
       const auto& info = table[static_cast<int>(q)];
       const auto du = api::display_unit_for(info.name, info.unit);
       const std::string label = std::string(info.name) + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
-      fmt::print("  {:<32} {:>10}\n", label, fmt_display(info.name, info.unit, t[q]));
+      fmt::print("  {:<32} {:>10}\n", label, api::format_display(info.name, info.unit, t[q]));
     }
   }
 }
@@ -255,7 +246,7 @@ int main(int argc, char** argv) {
       std::string line = fmt::format("{:>9.2f} {:>9.2f} {:<15}", r.condition.ax, r.condition.ay, status_code(r.status));
       for (Q q : cols) {
         const auto& info = table[static_cast<int>(q)];
-        line += fmt::format(" {:>22}", r.ok() ? fmt_display(info.name, info.unit, r[q]) : "-");
+        line += fmt::format(" {:>22}", r.ok() ? api::format_display(info.name, info.unit, r[q]) : "-");
       }
       fmt::print("{}\n", line);
     }

@@ -66,14 +66,6 @@ Result<LoadedVehicle> request_vehicle(const json& doc, const std::filesystem::pa
   return out;
 }
 
-std::string display(std::string_view name, Unit unit, double si) {
-  const auto du = api::display_unit_for(name, unit);
-  const double v = si * du.factor;
-  const double a = std::abs(v);
-  const int digits = a >= 1000 ? 0 : a >= 100 ? 1 : a >= 10 ? 2 : 3;
-  return fmt::format("{:.{}f}", a < 0.5 * std::pow(10.0, -digits) ? 0.0 : v, digits);
-}
-
 Unit unit_of(VehicleDescription& v, const std::string& path) {
   for (const auto& p : list_parameters(v))
     if (p.path == path) return p.unit;
@@ -116,8 +108,8 @@ void print_table(VehicleDescription& vehicle, const OptimizationResult& r) {
     const Unit u = unit_of(vehicle, i.path);
     const auto du = api::display_unit(u);
     const std::string label = i.path + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
-    fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, display(i.path, u, i.initial), display(i.path, u, i.optimized),
-               display(i.path, u, i.settable), workshop(vehicle, r.optimized_vehicle, i.path, i.initial, i.settable));
+    fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, api::format_display(i.path, u, i.initial), api::format_display(i.path, u, i.optimized),
+               api::format_display(i.path, u, i.settable), workshop(vehicle, r.optimized_vehicle, i.path, i.initial, i.settable));
   }
   auto measures = [&](const char* title, const std::vector<MeasureResult>& ms, bool target) {
     if (ms.empty()) return;
@@ -128,10 +120,10 @@ void print_table(VehicleDescription& vehicle, const OptimizationResult& r) {
       const auto du = api::display_unit_for(m.quantity, u);
       const std::string label = m.quantity + " @ " + m.condition + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
       std::string goal;
-      if (target) goal = display(m.quantity, u, m.value);
-      else goal = (std::isfinite(m.min) ? display(m.quantity, u, m.min) : "") + ".." + (std::isfinite(m.max) ? display(m.quantity, u, m.max) : "");
-      fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, display(m.quantity, u, m.initial),
-                 display(m.quantity, u, m.achieved_settable), goal, m.satisfied ? "ok" : "not met");
+      if (target) goal = api::format_display(m.quantity, u, m.value);
+      else goal = (std::isfinite(m.min) ? api::format_display(m.quantity, u, m.min) : "") + ".." + (std::isfinite(m.max) ? api::format_display(m.quantity, u, m.max) : "");
+      fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, api::format_display(m.quantity, u, m.initial),
+                 api::format_display(m.quantity, u, m.achieved_settable), goal, m.satisfied ? "ok" : "not met");
     }
   };
   measures("targets", r.targets, true);
