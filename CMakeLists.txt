@@ -23,6 +23,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 add_subdirectory(solver)
 add_subdirectory(storage)
 add_subdirectory(api)
+add_subdirectory(server)
 add_subdirectory(clients/cli)
 
 if(PITLANE_TESTS)

@@ -37,3 +37,12 @@ find_package(SQLite3 REQUIRED)
 add_executable(storage_tests storage/storage_test.cpp)
 target_link_libraries(storage_tests PRIVATE pitlane_storage SQLite::SQLite3 GTest::gtest_main)
 gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)
+
+# The server end to end: real HTTP on an ephemeral 127.0.0.1 port, temporary databases, in-process
+# servers and real pitlane-server processes.
+file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/server/*.cpp")
+add_executable(server_tests ${SERVER_TEST_SOURCES})
+target_link_libraries(server_tests PRIVATE pitlane_server_core SQLite::SQLite3 GTest::gtest_main)
+target_compile_definitions(server_tests PRIVATE PITLANE_SERVER="$<TARGET_FILE:pitlane-server>" PITLANE_CLI="$<TARGET_FILE:pitlane>")
+add_dependencies(server_tests pitlane-server pitlane)
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)

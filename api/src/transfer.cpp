@@ -65,7 +65,8 @@ std::expected<storage::Snapshot, Failure> read_database_document(const json& doc
   storage::Snapshot snap;
 
   // Vehicles first: setups are checked against them.
-  std::map<Id, VehicleDescription> vehicles;
+  std::map<Id, VehicleDescription> vehicles;  // the valid ones, for checking their setups
+  std::set<Id> vehicle_ids;                  // every id given, valid or not, for references
   if (const json* vs = list("vehicles")) {
     for (std::size_t i = 0; i < vs->size(); ++i) {
       const std::string at = "/vehicles/" + std::to_string(i);
@@ -80,11 +81,11 @@ std::expected<storage::Snapshot, Failure> read_database_document(const json& doc
       auto in = read_vehicle_body(v, at, vehicle_issues, true);
       if (!vehicle_issues.empty())
         for (const auto& x : vehicle_issues.failure().error.issues) issues.add(code, x.path, x.message);
-      if (!id || !in) continue;
-      if (vehicles.count(*id)) {
+      if (id && !vehicle_ids.insert(*id).second) {
         issues.add(code, at + "/id", "vehicle id " + std::to_string(*id) + " appears twice");
         continue;
       }
+      if (!id || !in) continue;
       vehicles[*id] = in->description;
       snap.vehicles.push_back({*id, in->description.name, in->document, version, timestamp(v, "created_at", at, issues),
                                timestamp(v, "updated_at", at, issues)});
@@ -109,20 +110,24 @@ std::expected<storage::Snapshot, Failure> read_database_document(const json& doc
       if (vehicle_id) {
         auto it = vehicles.find(*vehicle_id);
         if (it != vehicles.end()) vehicle = &it->second;
-        else issues.add(code, at + "/vehicle_id", "names no vehicle of this document");
+        else if (!vehicle_ids.count(*vehicle_id)) issues.add(code, at + "/vehicle_id", "names no vehicle of this document");
+        // (a vehicle of the document that is itself invalid: its setups cannot be checked yet)
       }
       Issues setup_issues;
       auto in = read_setup_body(s, at, vehicle, setup_issues);
       if (!setup_issues.empty())
         for (const auto& x : setup_issues.failure().error.issues) issues.add(code, x.path, x.message);
-      if (!id || !vehicle_id || !in) continue;
+      if (!id || !vehicle_id) continue;
       if (setup_vehicle.count(*id)) {
         issues.add(code, at + "/id", "setup id " + std::to_string(*id) + " appears twice");
         continue;
       }
+      // Known even when its values are bad, so that references to it are checked as well.
+      Issues scratch;
       setup_vehicle[*id] = *vehicle_id;
-      setup_parent[*id] = in->fields.parent_id;
+      setup_parent[*id] = read_nullable_id(s, "parent_id", at, code, scratch);
       setup_at[*id] = at;
+      if (!in) continue;
       snap.setups.push_back({*id, *vehicle_id, in->fields.parent_id, in->fields.name, in->fields.notes, in->fields.author,
                              in->fields.values_json, version, timestamp(s, "created_at", at, issues),
                              timestamp(s, "updated_at", at, issues)});
@@ -204,7 +209,7 @@ std::expected<storage::Snapshot, Failure> read_database_document(const json& doc
         if (v && !exists(*v)) issues.add(code, at + "/" + key, "names no row of this document (null if it is gone)");
         return v;
       };
-      row.vehicle_id = ref("vehicle_id", [&](Id x) { return vehicles.count(x) > 0; });
+      row.vehicle_id = ref("vehicle_id", [&](Id x) { return vehicle_ids.count(x) > 0; });
       row.setup_id = ref("setup_id", [&](Id x) { return setup_vehicle.count(x) > 0; });
       row.track_id = ref("track_id", [&](Id x) { return tracks.count(x) > 0; });
       row.vehicle_version = read_nullable_id(r, "vehicle_version", at, code, issues);
