@@ -29,9 +29,9 @@ DisplayUnit display_unit_for(std::string_view quantity, Unit si) {
   return display_unit(si);
 }
 
-std::string format_display(std::string_view quantity, Unit si_unit, double si_value) {
+std::string format_display(std::string_view quantity, Unit si_unit, double value) {
   const auto du = display_unit_for(quantity, si_unit);
-  const double v = si_value * du.factor;
+  const double v = value * du.factor;
   const double a = std::abs(v);
   const int digits = a >= 1000 ? 0 : a >= 100 ? 1 : a >= 10 ? 2 : 3;
   char buf[64];

@@ -20,8 +20,8 @@ DisplayUnit display_unit(Unit si);
 DisplayUnit display_unit_for(std::string_view quantity, Unit si);
 
 // A value in its display unit with four significant digits or so ("1410", "89.30", "0.000", never
-// "-0.000").
-std::string format_display(std::string_view quantity, Unit si_unit, double si_value);
+// "-0.000"). (Not `si_value`: <signal.h>, which gtest includes, defines that as a macro.)
+std::string format_display(std::string_view quantity, Unit si_unit, double value);
 
 enum class InputKind { speed, acceleration, plain };
 // Parses "60", "216km/h", "-0.8g", "-8m/s2": a number with an optional unit suffix; returns SI.
