@@ -279,6 +279,44 @@ std::string line_column(std::string_view text, size_t byte) {
   return "line " + std::to_string(line) + ", column " + std::to_string(col);
 }
 
+// The text with every byte that is not part of a well-formed UTF-8 sequence written as <0xNN>.
+// nlohmann quotes the bytes it last read in a parse error as they are; half a multi-byte character
+// there would make the error itself unserialisable (dump() throws on invalid UTF-8).
+std::string printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  size_t i = 0;
+  while (i < text.size()) {
+    const auto b = static_cast<unsigned char>(text[i]);
+    size_t n = 0;  // length of a well-formed sequence starting here, 0 if none (RFC 3629)
+    auto cont = [&](size_t k, unsigned char lo = 0x80, unsigned char hi = 0xBF) {
+      if (i + k >= text.size()) return false;
+      const auto c = static_cast<unsigned char>(text[i + k]);
+      return c >= lo && c <= hi;
+    };
+    if (b < 0x80) n = 1;
+    else if (b >= 0xC2 && b <= 0xDF) n = cont(1) ? 2 : 0;
+    else if (b == 0xE0) n = cont(1, 0xA0) && cont(2) ? 3 : 0;
+    else if (b == 0xED) n = cont(1, 0x80, 0x9F) && cont(2) ? 3 : 0;  // no surrogates
+    else if (b >= 0xE1 && b <= 0xEF) n = cont(1) && cont(2) ? 3 : 0;
+    else if (b == 0xF0) n = cont(1, 0x90) && cont(2) && cont(3) ? 4 : 0;
+    else if (b >= 0xF1 && b <= 0xF3) n = cont(1) && cont(2) && cont(3) ? 4 : 0;
+    else if (b == 0xF4) n = cont(1, 0x80, 0x8F) && cont(2) && cont(3) ? 4 : 0;
+    if (n == 0) {
+      static constexpr char kHex[] = "0123456789ABCDEF";
+      out += "<0x";
+      out += kHex[b >> 4];
+      out += kHex[b & 0xF];
+      out += '>';
+      ++i;
+    } else {
+      out.append(text.substr(i, n));
+      i += n;
+    }
+  }
+  return out;
+}
+
 // Accepts everything and keeps the position and token of the first error.
 struct OverflowFinder : nlohmann::json_sax<json> {
   size_t byte = 0;
@@ -334,7 +372,7 @@ Result<json> parse_json(std::string_view text) {
     std::string what = e.what();
     const auto pos = what.find("syntax error");
     return fail("malformed_json", "the JSON is malformed at " + line_column(text, e.byte) +
-                                      (pos != std::string::npos ? ": " + what.substr(pos) : ""));
+                                      (pos != std::string::npos ? ": " + printable(what.substr(pos)) : ""));
   } catch (const json::out_of_range&) {
     // nlohmann refuses a number beyond the range of a double (1e400) with out_of_range, which
     // carries no position; a second, validating pass finds where it is.
@@ -342,7 +380,7 @@ Result<json> parse_json(std::string_view text) {
     json::sax_parse(text.begin(), text.end(), &finder, json::input_format_t::json, false);
     const size_t start = finder.byte > finder.token.size() ? finder.byte - finder.token.size() + 1 : 1;
     return fail("malformed_json", "the JSON is malformed at " + line_column(text, start) + ": the number " +
-                                      finder.token + " is beyond the range of a double (magnitude at most about 1.8e308)");
+                                      printable(finder.token) + " is beyond the range of a double (magnitude at most about 1.8e308)");
   }
 }
 

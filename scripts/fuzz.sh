@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Runs each libFuzzer target (fuzz/) for a bounded time under ASan+UBSan; fails on any crash, leak,
+# sanitizer report, broken property or input slower than FUZZ_TIMEOUT.
+#   FUZZ_SECONDS   seconds per target (default 60)
+#   FUZZ_TARGETS   which targets (default: vehicle setup condition optimize_request)
+#   FUZZ_BUILD     build folder (default build-fuzz), configured with clang++-14 and PITLANE_FUZZ=ON
+#   FUZZ_JOBS      build parallelism (default 1)
+# New inputs go to $FUZZ_BUILD/fuzz-work/<target> (kept between runs, never into the committed seeds
+# of fuzz/corpus/<target>); crashing inputs to $FUZZ_BUILD/fuzz-artifacts/<target>/. A finding is
+# fixed and its input committed to fuzz/corpus/<target>/ so every later run replays it first.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SECONDS_EACH="${FUZZ_SECONDS:-60}"
+TARGETS=(${FUZZ_TARGETS:-vehicle setup condition optimize_request})
+BUILD="${FUZZ_BUILD:-$ROOT/build-fuzz}"
+JOBS="${FUZZ_JOBS:-1}"
+TIMEOUT="${FUZZ_TIMEOUT:-10}"
+CXX_FUZZ="${FUZZ_CXX:-clang++-14}"
+
+command -v "$CXX_FUZZ" >/dev/null || { echo "fuzz.sh: $CXX_FUZZ not found (Debian: clang-14 libfuzzer-14-dev)" >&2; exit 1; }
+
+cmake -S "$ROOT" -B "$BUILD" -DCMAKE_CXX_COMPILER="$CXX_FUZZ" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DPITLANE_FUZZ=ON -DPITLANE_TESTS=OFF -DPITLANE_BENCH=OFF >/dev/null
+cmake --build "$BUILD" -j"$JOBS" --target "${TARGETS[@]/#/fuzz_}"
+
+# Leaks count as findings; UBSan stops at its first report so that libFuzzer keeps the input.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+
+failed=()
+summary=()
+for t in "${TARGETS[@]}"; do
+  work="$BUILD/fuzz-work/$t"
+  artifacts="$BUILD/fuzz-artifacts/$t"
+  log="$BUILD/fuzz-$t.log"
+  mkdir -p "$work" "$artifacts"
+  echo "fuzz.sh: $t for ${SECONDS_EACH}s (log $log)"
+  rc=0
+  "$BUILD/fuzz/fuzz_$t" -max_total_time="$SECONDS_EACH" -timeout="$TIMEOUT" -rss_limit_mb=2048 \
+    -dict="$ROOT/fuzz/json.dict" -print_final_stats=1 -artifact_prefix="$artifacts/" \
+    "$work" "$ROOT/fuzz/corpus/$t" >"$log" 2>&1 || rc=$?
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
+  summary+=("$(printf '%-17s %10s runs %8s/s  cov %6s  rc %s' "$t" "${runs:-?}" "${rate:-?}" "${cov:-?}" "$rc")")
+  if ((rc != 0)); then
+    failed+=("$t")
+    echo "fuzz.sh: $t FAILED (exit $rc); the report:" >&2
+    grep -E -A40 'ERROR: |runtime error|property broken|SUMMARY' "$log" | head -80 >&2 || tail -40 "$log" >&2
+    ls "$artifacts" >&2
+  fi
+done
+printf '%s\n' "fuzz.sh: ${SECONDS_EACH}s per target" "${summary[@]}"
+if ((${#failed[@]})); then
+  echo "fuzz.sh: findings in: ${failed[*]} (inputs in $BUILD/fuzz-artifacts/)" >&2
+  exit 1
+fi
