@@ -4,3 +4,12 @@ add_executable(pitlane_bench trim_bench.cpp)
 target_link_libraries(pitlane_bench PRIVATE pitlane_api pitlane_solver benchmark::benchmark)
 target_compile_definitions(pitlane_bench PRIVATE PITLANE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_custom_target(bench COMMAND pitlane_bench --benchmark_min_time=0.5 DEPENDS pitlane_bench USES_TERMINAL)
+
+# The server under load on loopback (POST /trim p50 and throughput with 32 connections):
+# `cmake --build build --target bench_server`.
+find_package(Threads REQUIRED)
+add_executable(pitlane_load load_client.cpp)
+target_link_libraries(pitlane_load PRIVATE Threads::Threads)
+add_custom_target(bench_server
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/server_bench.sh" $<TARGET_FILE:pitlane-server> $<TARGET_FILE:pitlane_load>
+  DEPENDS pitlane-server pitlane_load USES_TERMINAL)
