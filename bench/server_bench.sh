@@ -9,7 +9,9 @@ server=$1
 load=$2
 threads=${3:-64}
 dir=$(mktemp -d)
-trap 'kill "$pid" 2>/dev/null || true; wait "$pid" 2>/dev/null || true; rm -rf "$dir"' EXIT
+pid=
+trap 'if [[ -n "$pid" ]]; then kill "$pid" 2>/dev/null || true; wait "$pid" 2>/dev/null || true; fi; rm -rf "$dir"' EXIT
+: > "$dir/server.log"  # before the server starts: the loop below reads it at once
 
 "$server" --db "$dir/bench.db" --bind 127.0.0.1 --port 0 --threads "$threads" 2> "$dir/server.log" &
 pid=$!

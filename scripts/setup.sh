@@ -7,8 +7,8 @@ PITLANE_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 PITLANE_BUILD="${PITLANE_BUILD:-$PITLANE_ROOT/build}"
 
 PACKAGES=(
-  build-essential cmake pkg-config
-  libeigen3-dev coinor-libipopt-dev libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
+  build-essential cmake pkg-config curl
+  libeigen3-dev coinor-libipopt-dev libcpp-httplib-dev libssl-dev nlohmann-json3-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libfmt-dev
 )
 

@@ -604,8 +604,14 @@ TEST_F(Api, AnInternalErrorShowsNoInternals) {
   EXPECT_EQ(r.doc["errors"].size(), 0u);
   EXPECT_EQ(r.body.find("secret"), std::string::npos) << r;
   EXPECT_NE(r.doc["detail"].get<std::string>().find(r.header("X-Request-Id")), std::string::npos);
-  // The log has it, under the request id.
-  EXPECT_NE(server_.log().find("id=" + r.header("X-Request-Id")), std::string::npos);
+  // The log has it, under the request id (the logger runs just after the response is sent).
+  const std::string logged_id = "id=" + r.header("X-Request-Id");
+  for (int i = 0; i < 500 && server_.log().find(logged_id) == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  const std::string log = server_.log();
+  const auto line = log.find(logged_id);
+  ASSERT_NE(line, std::string::npos) << log;
+  EXPECT_NE(log.find("no longer reads", line), std::string::npos) << log;
 }
 
 TEST_F(Api, OneAccessLogLinePerRequest) {
