@@ -505,9 +505,11 @@ std::expected<std::shared_ptr<const Service::Resolved>, Failure> Service::stored
     setup = std::move(*s);
   }
   auto key = std::make_tuple(vehicle_id, *vversion, setup_id.value_or(0), setup ? setup->version : 0);
+  std::uint64_t generation = 0;
   {
     std::lock_guard lock(cache_mutex_);
     if (auto it = cache_.find(key); it != cache_.end()) return it->second;
+    generation = cache_generation_;
   }
   auto row = db_.get_vehicle(vehicle_id);
   if (!row) return std::unexpected(from_storage(row.error()));
@@ -536,6 +538,7 @@ std::expected<std::shared_ptr<const Service::Resolved>, Failure> Service::stored
   auto resolved = std::make_shared<Resolved>(Resolved{std::move(*model), vehicle_id, row->version, setup_id,
                                                       setup ? std::optional<std::int64_t>(setup->version) : std::nullopt});
   std::lock_guard lock(cache_mutex_);
+  if (generation != cache_generation_) return std::shared_ptr<const Resolved>(resolved);
   if (cache_.size() >= 64) cache_.clear();  // a handful of bikes and setups is the working set
   cache_[key] = resolved;
   return std::shared_ptr<const Resolved>(resolved);
@@ -869,6 +872,7 @@ Outcome Service::import_database(std::string_view body) {
   {
     std::lock_guard lock(cache_mutex_);
     cache_.clear();  // ids now name other rows, perhaps at the same versions
+    ++cache_generation_;
   }
   return ok({{"imported",
               {{"vehicles", snap->vehicles.size()},

@@ -113,6 +113,9 @@ class Service {
   // solve, not the parse and build. Versions make stale entries unreachable.
   std::mutex cache_mutex_;
   std::map<std::tuple<std::int64_t, std::int64_t, std::int64_t, std::int64_t>, std::shared_ptr<const Resolved>> cache_;
+  // Bumped by an import, which can give an id and version another document: a model built from a
+  // row read before the import is then not cached.
+  std::uint64_t cache_generation_ = 0;
 };
 
 // The CSV of trims, as the CLI writes it: speed, ax, ay, status, iterations, every quantity (SI),
