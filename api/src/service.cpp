@@ -1,6 +1,8 @@
 // The use cases behind the HTTP routes: CRUD on the team database with validation, trims and
 // sweeps on stored or inline vehicles (recorded as runs), runs, the error-code-to-status mapping.
 #include "pitlane/api/service.hpp"
+#include "pitlane/api/optimize_json.hpp"
+#include "pitlane/solver/optimize.hpp"
 
 #include <charconv>
 #include <chrono>
@@ -704,6 +706,94 @@ Outcome Service::trim(std::string_view body) {
   f.extra = std::move(out);
   f.extra["run_id"] = run_id;
   return fail_with(std::move(f));
+}
+
+Outcome Service::optimize(std::string_view body, const Caller& caller, std::optional<std::int64_t> track_id) {
+  auto doc = parse_body(body, limits_.max_json_depth);
+  if (!doc) return fail_with(doc.error());
+  json req = *doc;
+  if (!req.is_object()) return fail_with(failure(codes::invalid_request, "the request must be a JSON object", {{"", "must be an object"}}));
+  if (track_id) {
+    auto t = db_.get_track(*track_id);
+    if (!t) return fail_with(from_storage(t.error()));
+    if (!req.contains("conditions")) req["conditions"] = parse_stored(t->conditions_json);
+    if (!req.contains("targets")) req["targets"] = parse_stored(t->targets_json);
+    if (!req.contains("constraints")) req["constraints"] = parse_stored(t->constraints_json);
+  }
+  auto request = optimization_request_from_json(req, "", {"vehicle", "vehicle_id", "setup", "setup_id", "setup_mode", "save_as"});
+  if (!request) return fail_with(Failure{request.error(), json::object()});
+  request->time_limit = std::min(request->time_limit, limits_.max_optimize_seconds);
+  // save_as: {"name", "notes"} of the setup to store.
+  std::optional<std::string> save_name;
+  std::string save_notes;
+  if (auto it = req.find("save_as"); it != req.end()) {
+    Issues issues;
+    if (!it->is_object() || !it->contains("name") || !(*it)["name"].is_string() || (*it)["name"].get<std::string>().empty())
+      issues.add(codes::invalid_request, "/save_as", "must be an object {\"name\": ..., \"notes\": ...} with a name");
+    else if (it->contains("notes") && !(*it)["notes"].is_string())
+      issues.add(codes::invalid_request, "/save_as/notes", "must be a string");
+    if (!issues.empty()) return fail_with(issues.failure());
+    if (!caller.may_write)
+      return fail_with(failure(codes::forbidden, "saving the result as a setup needs the engineer role"));
+    save_name = (*it)["name"].get<std::string>();
+    save_notes = it->value("notes", std::string());
+  }
+  auto resolved = resolve(req);
+  if (!resolved) return fail_with(resolved.error());
+  if (save_name && !(*resolved)->vehicle_id)
+    return fail_with(failure(codes::invalid_request, "save_as needs a stored vehicle (vehicle_id or setup_id), not an inline one",
+                             {{"/save_as", "the vehicle is inline: there is nowhere to store the setup"}}));
+
+  const auto start = std::chrono::steady_clock::now();
+  auto result = pitlane::optimize((*resolved)->model.description, *request);
+  const double duration = seconds_since(start);
+  if (!result) {
+    Error e = result.error();
+    for (auto& i : e.issues)
+      if (!i.path.empty() && i.path[0] != '/') i.path = pointer_from_path(i.path);
+    if (e.code == "invalid_request" || e.code == "invalid_vehicle") e.code = codes::invalid_request;
+    return fail_with(Failure{e, json::object()});
+  }
+  json out = optimization_result_to_json(*result);
+
+  storage::RunRow run;
+  run.kind = storage::RunKind::optimize;
+  run.status = std::string(status_code(result->status));
+  run.request_json = std::string(body);
+  run.duration_s = duration;
+  run.vehicle_id = (*resolved)->vehicle_id;
+  run.vehicle_version = (*resolved)->vehicle_version;
+  run.setup_id = (*resolved)->setup_id;
+  run.setup_version = (*resolved)->setup_version;
+  run.track_id = track_id;
+
+  if (save_name) {
+    // The new setup: the base setup's values with the settable independents over them.
+    json values = json::object();
+    if ((*resolved)->setup_id)
+      if (auto base = db_.get_setup(*(*resolved)->setup_id)) values = parse_stored(base->values_json);
+    if (req.contains("setup") && req["setup"].is_object()) {
+      const json& inl = req["setup"].contains("values") ? req["setup"]["values"] : req["setup"];
+      for (auto it = inl.begin(); it != inl.end(); ++it) values[it.key()] = *it;
+    }
+    for (const auto& i : result->independents) values[i.path] = i.settable;
+    storage::SetupFields fields;
+    fields.parent_id = (*resolved)->setup_id;
+    fields.name = *save_name;
+    fields.notes = save_notes.empty() ? "optimised: " + result->message : save_notes;
+    fields.author = caller.name;
+    fields.values_json = values.dump();
+    auto row = db_.create_setup(*(*resolved)->vehicle_id, fields);
+    if (!row) return fail_with(from_storage(row.error(), "/save_as"));
+    out["saved_setup_id"] = row->id;
+    out["saved_setup_version"] = row->version;
+  }
+  std::string text = out.dump();
+  run.result_json = text.size() > limits_.max_stored_result_bytes ? json{{"status", run.status}, {"summarised", true}}.dump() : text;
+  const std::int64_t run_id = db_.record_run(std::move(run));
+  Reply r;
+  r.text = "{\"run_id\":" + std::to_string(run_id) + "," + text.substr(1);
+  return r;
 }
 
 Outcome Service::sweep(std::string_view body, bool csv) {

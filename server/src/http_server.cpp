@@ -108,13 +108,6 @@ std::vector<std::string> split_path(std::string_view path) {
   return out;
 }
 
-Outcome not_available(std::string what) {
-  return std::unexpected(api::failure(
-      api::codes::not_implemented,
-      what + " is not available yet: the optimizer is being wired into the service. Until then use the CLI, "
-             "`pitlane optimize`, on a vehicle file."));
-}
-
 std::vector<Route> build_routes() {
   const auto viewer = std::optional<Role>(Role::viewer);
   const auto engineer = std::optional<Role>(Role::engineer);
@@ -156,17 +149,13 @@ std::vector<Route> build_routes() {
   add("PUT", "/tracks/{id}", engineer, true,
       [](api::Service& s, Context& c) { return s.replace_track(c.ids[0], c.req.body, c.if_match); });
   add("DELETE", "/tracks/{id}", admin, false, [](api::Service& s, Context& c) { return s.delete_track(c.ids[0], c.if_match); });
-  // The optimizer is being written; the routes exist so that clients and the OpenAPI document
-  // see them, and say plainly that they are not available yet.
-  add("POST", "/tracks/{id}/optimize", viewer, false, [](api::Service& s, Context& c) -> Outcome {
-    auto t = s.get_track(c.ids[0]);
-    if (!t) return t;
-    return not_available("POST /tracks/{id}/optimize");
-  });
+  // Computing is a viewer's right; saving the result as a setup (save_as) needs the engineer's.
+  add("POST", "/tracks/{id}/optimize", viewer, true,
+      [](api::Service& s, Context& c) { return s.optimize(c.req.body, c.caller, c.ids[0]); });
 
   add("POST", "/trim", viewer, true, [](api::Service& s, Context& c) { return s.trim(c.req.body); });
   add("POST", "/sweep", viewer, true, [](api::Service& s, Context& c) { return s.sweep(c.req.body, c.csv); });
-  add("POST", "/optimize", viewer, false, [](api::Service&, Context&) { return not_available("POST /optimize"); });
+  add("POST", "/optimize", viewer, true, [](api::Service& s, Context& c) { return s.optimize(c.req.body, c.caller); });
 
   add("GET", "/runs", viewer, false, [](api::Service& s, Context& c) {
     api::QueryParams q(c.req.params.begin(), c.req.params.end());
@@ -373,6 +362,7 @@ struct HttpServer::Impl {
       if (!who) return problem(res, api::failure(api::codes::unauthorized, "the bearer token is not valid"));
       t_request.user = who->name;
       ctx.caller.name = who->name;
+      ctx.caller.may_write = static_cast<int>(who->role) >= static_cast<int>(Role::engineer);
       if (static_cast<int>(who->role) < static_cast<int>(*match->info.role))
         return problem(res, api::failure(api::codes::forbidden,
                                          who->name + " is a " + std::string(role_name(who->role)) + "; " + req.method + " " +

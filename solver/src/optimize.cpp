@@ -588,7 +588,10 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   std::vector<double> best_p = p_opt;
   double best_merit = std::numeric_limits<double>::infinity();
   bool any_settable = false;
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - started).count(); };
   for (size_t code = 0; code < combos; ++code) {
+    // The time limit holds here too: the nearest settable values (code 0) are always tried.
+    if (code > 0 && elapsed() > req.time_limit) break;
     std::vector<double> p(paths.size());
     size_t rest = code;
     for (size_t j = 0; j < paths.size(); ++j) {
@@ -608,7 +611,8 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   // snapping lost: the same problem over them alone, from the base setup.
   const bool some_discrete = std::count(discrete.begin(), discrete.end(), true) > 0;
   const bool some_continuous = std::count(discrete.begin(), discrete.end(), false) > 0;
-  if (any_settable && some_discrete && some_continuous && best_merit > 0.0 && !out.timed_out) {
+  if (any_settable && some_discrete && some_continuous && best_merit > 0.0 && !out.timed_out &&
+      elapsed() < 0.5 * req.time_limit) {
     VehicleDescription fixed = base;
     OptimizationRequest sub = req;
     sub.independents.clear();
@@ -624,7 +628,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       }
     }
     sub.mode = SetupMode::development;  // already checked against the adjustables
-    sub.time_limit = std::max(0.05, req.time_limit - std::chrono::duration<double>(Clock::now() - started).count());
+    sub.time_limit = req.time_limit - elapsed();
     sub.derivative_test = false;
     if (auto polished = optimize(fixed, sub)) {
       std::vector<double> p = best_p;

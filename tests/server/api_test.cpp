@@ -570,6 +570,54 @@ TEST_F(Api, ARestartKeepsEverything) {
   EXPECT_EQ(again.get("/runs/" + std::to_string(trim.doc["run_id"].get<int>())).status, 200);
 }
 
+// ---- optimisation -----------------------------------------------------------------------------
+
+// The paper's case 2 on the seeded bike and reference setup, then saved as a new setup whose
+// parent is the base; the same through the track; bad requests with their pointers.
+TEST_F(Api, OptimizeAndSaveTheResultAsASetup) {
+  const json case2 = {{"setup_id", 1},
+                      {"conditions", {{{"name", "static"}, {"speed", 0}, {"ax", 0}, {"ay", 0}}}},
+                      {"targets", {{{"condition", "static"}, {"quantity", "caster"}, {"value", 0.42}},
+                                   {{"condition", "static"}, {"quantity", "normal_trail"}, {"value", 0.080}}}},
+                      {"independents", {{{"path", "fork.offset_z"}, {"min", 0.44}, {"max", 0.56}},
+                                        {{"path", "fork.offset_x"}, {"min", 0.020}, {"max", 0.050}}}}};
+  auto r = client_.post("/optimize", case2);
+  ASSERT_EQ(r.status, 200) << r;
+  EXPECT_EQ(r.doc["status"], "optimal");
+  EXPECT_NEAR(r.doc["targets"][0]["achieved_continuous"].get<double>(), 0.42, 1e-4 * 0.42);
+  EXPECT_TRUE(r.doc.contains("run_id"));
+  EXPECT_FALSE(r.doc.contains("saved_setup_id"));
+  EXPECT_EQ(client_.get("/runs/" + std::to_string(r.doc["run_id"].get<int>())).doc["kind"], "optimize");
+
+  json save = case2;
+  save["save_as"] = {{"name", "case 2 result"}};
+  auto s = client_.post("/optimize", save);
+  ASSERT_EQ(s.status, 200) << s;
+  const int id = s.doc["saved_setup_id"].get<int>();
+  auto setup = client_.get("/setups/" + std::to_string(id));
+  ASSERT_EQ(setup.status, 200) << setup;
+  EXPECT_EQ(setup.doc["parent_id"], 1);
+  EXPECT_EQ(setup.doc["name"], "case 2 result");
+  for (const auto& i : s.doc["independents"])
+    EXPECT_DOUBLE_EQ(setup.doc["values"][i["path"].get<std::string>()].get<double>(), i["settable"].get<double>());
+  // The saved setup trims to what the optimiser reported at the settable values.
+  auto t = client_.post("/trim", {{"setup_id", id}, {"conditions", case2["conditions"]}});
+  ASSERT_EQ(t.status, 200) << t;
+  EXPECT_NEAR(t.doc["trims"][0]["quantities"]["caster"].get<double>(), s.doc["targets"][0]["achieved"].get<double>(), 1e-9);
+
+  // The track's stored conditions and targets, with the independents from the body.
+  auto track = client_.post("/tracks/1/optimize", {{"setup_id", 1}, {"independents", case2["independents"]}, {"time_limit", 2}});
+  EXPECT_TRUE(track.status == 200) << track;
+  EXPECT_TRUE(track.doc.contains("trims_after")) << track;
+
+  json bad = case2;
+  bad["independents"][0]["path"] = "frame.mass";
+  bad["targets"][1]["quantity"] = "castor";
+  bad["save_as"] = 5;
+  auto b = client_.post("/optimize", bad);
+  expect_problem(b, 422, "invalid_request");
+}
+
 // ---- errors -----------------------------------------------------------------------------------
 
 TEST_F(Api, RoutesMethodsAndIds) {
@@ -581,9 +629,7 @@ TEST_F(Api, RoutesMethodsAndIds) {
   EXPECT_EQ(wrong.header("Allow"), "GET, PUT, DELETE");
   expect_problem(client_.del("/trim"), 405, "method_not_allowed");
   auto optimize = client_.post("/optimize", json::object());
-  expect_problem(optimize, 501, "not_implemented");
-  EXPECT_NE(optimize.doc["detail"].get<std::string>().find("not available yet"), std::string::npos);
-  expect_problem(client_.post("/tracks/1/optimize", json::object()), 501, "not_implemented");
+  expect_problem(optimize, 422, "invalid_request");  // says what a request needs, field by field
   expect_problem(client_.post("/tracks/99/optimize", json::object()), 404, "not_found");
   expect_problem(client_.get("/setups/99"), 404, "not_found");
   expect_problem(client_.get("/tracks/99"), 404, "not_found");

@@ -32,6 +32,7 @@ using Outcome = std::expected<Reply, Failure>;
 // Who is asking: the token's name when the server checks tokens (the default author of setups).
 struct Caller {
   std::string name;
+  bool may_write = true;  // the caller's role allows writes (engineer or admin, or no tokens at all)
 };
 
 struct ServiceLimits {
@@ -39,6 +40,7 @@ struct ServiceLimits {
   std::size_t max_conditions = 1000;   // per trim request
   std::size_t max_sweep_points = 10201;  // 101 x 101: about a second of solving at worst
   std::size_t max_stored_result_bytes = 8u << 20;  // a run's stored result beyond this is summarised
+  double max_optimize_seconds = 10.0;  // an optimisation's wall time, whatever the request asks
 };
 
 using QueryParams = std::multimap<std::string, std::string>;
@@ -91,6 +93,11 @@ class Service {
   // Computations: each one that reaches the solver is recorded as a run.
   Outcome trim(std::string_view body);
   Outcome sweep(std::string_view body, bool csv);
+  // The CLI's optimisation request, with vehicle_id/setup_id (or inline vehicle and setup) and an
+  // optional save_as {"name", "notes"} that stores the settable result as a new setup whose parent
+  // is the base setup (writing needs caller.may_write). With track_id, the track's conditions,
+  // targets and constraints fill what the body leaves out.
+  Outcome optimize(std::string_view body, const Caller& caller, std::optional<std::int64_t> track_id = std::nullopt);
 
   Outcome list_runs(const QueryParams& query);
   Outcome get_run(std::int64_t id);
