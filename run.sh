@@ -1,11 +1,19 @@
 #!/usr/bin/env bash
-# The main job: set up and build (see scripts/setup.sh), then trim the reference bike from the CLI.
-# Extra arguments go to `pitlane trim`; without any, a 60 m/s braking condition of the seed paper.
+# The main job: set up and build (see scripts/setup.sh), then start pitlane-server on its defaults
+# (127.0.0.1:8080, ./pitlane.db created and seeded with the reference bike on first start).
+# With arguments, runs the command-line client instead: ./run.sh trim --speed 60 --ax -8 --ay 0
 set -euo pipefail
 source "$(dirname "$0")/scripts/setup.sh"
 if (($#)); then
-  exec "$PITLANE_BUILD/clients/cli/pitlane" trim "$@"
+  exec "$PITLANE_BUILD/clients/cli/pitlane" "$@"
 fi
-"$PITLANE_BUILD/clients/cli/pitlane" trim --speed 0 --ax 0 --ay 0
-echo
-exec "$PITLANE_BUILD/clients/cli/pitlane" trim --speed 216km/h --ax -8 --ay 0 --front-brake-share 1
+cat <<'HELP'
+pitlane: starting the server. Try, from another terminal:
+  curl -s http://127.0.0.1:8080/api/v1/health
+  curl -s http://127.0.0.1:8080/api/v1/vehicles
+  curl -s -X POST http://127.0.0.1:8080/api/v1/trim -H 'Content-Type: application/json' \
+       -d '{"setup_id": 1, "conditions": [{"speed": 60, "ax": -8, "ay": 0, "front_brake_share": 1}]}'
+The API is described at http://127.0.0.1:8080/api/v1/openapi.json (server/README.md: routes,
+tokens, curl examples). Stop with Ctrl-C.
+HELP
+exec "$PITLANE_BUILD/server/pitlane-server"
