@@ -70,6 +70,25 @@ TEST_F(Access, EngineerWritesButDoesNotDeleteOrImport) {
   EXPECT_NE(server_.log().find("user=eng"), std::string::npos);
 }
 
+// Optimising is computing (a viewer may); saving the result as a setup is writing (engineer).
+TEST_F(Access, OptimizeComputesForViewersAndSavesForEngineers) {
+  const api::json req = {{"setup_id", 1},
+                         {"conditions", {{{"name", "static"}, {"speed", 0}}}},
+                         {"targets", {{{"condition", "static"}, {"quantity", "caster"}, {"value", 0.43}}}},
+                         {"independents", {{{"path", "fork.offset_z"}, {"min", 0.44}, {"max", 0.56}}}}};
+  EXPECT_EQ(as(kViewer).post("/optimize", req).status, 200);
+  api::json save = req;
+  save["save_as"] = {{"name", "lower caster"}};
+  auto refused = as(kViewer).post("/optimize", save);
+  EXPECT_EQ(refused.status, 403) << refused;
+  EXPECT_EQ(refused.code(), "forbidden");
+  auto saved = as(kEngineer).post("/optimize", save);
+  ASSERT_EQ(saved.status, 200) << saved;
+  auto setup = as(kEngineer).get("/setups/" + std::to_string(saved.doc["saved_setup_id"].get<int>()));
+  EXPECT_EQ(setup.doc["author"], "eng");
+  EXPECT_EQ(setup.doc["parent_id"], 1);
+}
+
 TEST_F(Access, AdminDeletesAndImports) {
   Client a = as(kAdmin);
   auto created = a.post("/vehicles/1/setups", {{"name", "tmp"}, {"values", api::json::object()}});
