@@ -283,34 +283,13 @@ inline Mat3<T> transpose(const Mat3<T>& a) {
     for (int j = 0; j < 3; ++j) r.m[i][j] = a.m[j][i];
   return r;
 }
-// R * I * R^T for a constant body tensor I.
-template <class T>
-inline Mat3<T> rotate_tensor(const Mat3<T>& r, const Mat3<double>& i) {
-  return r * (i * transpose(r));
-}
 
-template <class T>
-inline Mat3<T> rot_x(const T& a) {
-  Mat3<T> r = Mat3<T>::identity();
-  const T c = cos(a), s = sin(a);
-  r.m[1][1] = c; r.m[1][2] = -s;
-  r.m[2][1] = s; r.m[2][2] = c;
-  return r;
-}
 template <class T>
 inline Mat3<T> rot_y(const T& a) {
   Mat3<T> r = Mat3<T>::identity();
   const T c = cos(a), s = sin(a);
   r.m[0][0] = c; r.m[0][2] = s;
   r.m[2][0] = -s; r.m[2][2] = c;
-  return r;
-}
-template <class T>
-inline Mat3<T> rot_z(const T& a) {
-  Mat3<T> r = Mat3<T>::identity();
-  const T c = cos(a), s = sin(a);
-  r.m[0][0] = c; r.m[0][1] = -s;
-  r.m[1][0] = s; r.m[1][1] = c;
   return r;
 }
 // Rotation by angle a about the unit axis u (Rodrigues).

@@ -68,12 +68,6 @@ inline Scales residual_scales(const ModelT<S>& m) {
   return {w, w * 1.0, w * 0.1, w * ad::value(m.description.swingarm.length), w * ad::value(m.rear_radius)};
 }
 
-template <class T>
-struct Load {
-  Vec3<T> f, m;  // force and moment (about the body's own point)
-  Vec3<T> p;     // point of application
-};
-
 // Generic wrench accumulator about a fixed point.
 template <class T>
 struct Wrench {
@@ -84,11 +78,6 @@ struct Wrench {
   }
   void couple(const Vec3<T>& moment) { m += moment; }
 };
-
-template <class T>
-inline T cross2(const T& ax, const T& az, const T& bx, const T& bz) {
-  return az * bx - ax * bz;  // y-component of (a x b) for vectors in the x-z plane
-}
 
 template <class T>
 struct TireState {
@@ -130,6 +119,12 @@ TireState<T> tire_at(const Vec3<T>& axle, const Vec3<T>& axis, const S& radius, 
   s.dy = f.dy;
   s.force = s.load * ez + f.fx * heading + f.fy * lateral;
   return s;
+}
+
+// Drive (+1) or brake (-1) mode of the effort at a state (see equilibrium()).
+template <class T>
+inline double mode_of(const std::array<T, kUnknowns>& x) {
+  return ad::value(x[u_effort]) >= 0.0 ? 1.0 : -1.0;
 }
 
 // Rz(yaw) Rx(-roll) Ry(pitch), multiplied out.

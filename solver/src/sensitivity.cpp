@@ -14,7 +14,6 @@ namespace {
 
 constexpr int kChunk = 8;  // parameters differentiated per pass
 
-double mode_of(const TrimState& x) { return x[u_effort] >= 0.0 ? 1.0 : -1.0; }
 
 }  // namespace
 
@@ -22,7 +21,7 @@ Result<TrimSensitivity> trim_sensitivity(const Model& m, const TrimResult& trim,
   if (!trim.ok()) return fail("not_converged", "sensitivities need a converged trim: " + trim.message);
   const Condition& c = trim.condition;
   const TrimState& x = trim.state;
-  const double mode = mode_of(x);
+  const double mode = eq::mode_of(x);
 
   // In the state: J = dr/dx and dq/dx.
   using DX = ad::Dual<kUnknowns>;

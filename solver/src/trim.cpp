@@ -84,8 +84,7 @@ Vec unknown_scales(const Model& m) {
   return d;
 }
 
-// Drive or brake, from the sign of the effort (see eq::equilibrium).
-double mode_of(const TrimState& x) { return x[u_effort] >= 0.0 ? 1.0 : -1.0; }
+using eq::mode_of;
 
 void residual_double(const Model& m, const Condition& c, const TrimState& x, std::array<double, kUnknowns>& r,
                      eq::Outputs<double>* out = nullptr, double mode = 0.0) {
