@@ -4,7 +4,7 @@
 #   FUZZ_SECONDS   seconds per target (default 60)
 #   FUZZ_TARGETS   which targets (default: vehicle setup condition optimize_request)
 #   FUZZ_BUILD     build folder (default build-fuzz), configured with clang++-14 and PITLANE_FUZZ=ON
-#   FUZZ_JOBS      build parallelism (default 1)
+#   FUZZ_JOBS      build parallelism (default: the number of cores)
 # New inputs go to $FUZZ_BUILD/fuzz-work/<target> (kept between runs, never into the committed seeds
 # of fuzz/corpus/<target>); crashing inputs to $FUZZ_BUILD/fuzz-artifacts/<target>/. A finding is
 # fixed and its input committed to fuzz/corpus/<target>/ so every later run replays it first.
@@ -14,7 +14,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 SECONDS_EACH="${FUZZ_SECONDS:-60}"
 TARGETS=(${FUZZ_TARGETS:-vehicle setup condition optimize_request})
 BUILD="${FUZZ_BUILD:-$ROOT/build-fuzz}"
-JOBS="${FUZZ_JOBS:-1}"
+JOBS="${FUZZ_JOBS:-$(nproc)}"
 TIMEOUT="${FUZZ_TIMEOUT:-10}"
 CXX_FUZZ="${FUZZ_CXX:-clang++-14}"
 

@@ -10,7 +10,10 @@ PACKAGES=(
   build-essential cmake pkg-config curl
   libeigen3-dev coinor-libipopt-dev libcpp-httplib-dev libssl-dev nlohmann-json3-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libfmt-dev
+  clang-14 libfuzzer-14-dev libclang-rt-14-dev
 )
+# clang-14 libfuzzer-14-dev libclang-rt-14-dev: scripts/fuzz.sh (libclang-rt-14-dev holds the
+# sanitizer and libFuzzer runtimes, only recommended by clang-14, and recommends are not installed).
 
 missing=()
 for p in "${PACKAGES[@]}"; do
