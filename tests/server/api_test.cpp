@@ -437,6 +437,25 @@ TEST_F(Api, ConcurrentEditsFromOneVersionOneWinsOneGets409) {
   auto now = client_.get("/setups/1");
   EXPECT_EQ(now.doc["version"], 2);
   EXPECT_EQ(now.doc["values"]["fork.spring.preload"], winner.doc["values"]["fork.spring.preload"]);
+  const double lost_preload = winner.doc["values"]["fork.spring.preload"] == 300.0 ? 400.0 : 300.0;
+  // The loser reads the current version and applies its edit again: now it goes through, on top
+  // of the winner's, and the winner's stays in the version it got (nothing is overwritten unseen).
+  json retry = now.doc;
+  retry["values"]["fork.spring.preload"] = lost_preload;
+  retry["version"] = loser.doc["current_version"];
+  auto second = client_.put("/setups/1", retry);
+  ASSERT_EQ(second.status, 200) << second;
+  EXPECT_EQ(second.doc["version"], 3);
+  auto last = client_.get("/setups/1");
+  EXPECT_EQ(last.doc["version"], 3);
+  EXPECT_EQ(last.doc["values"]["fork.spring.preload"], lost_preload);
+  // The stale edit once more, from version 1: still 409, still nothing changed.
+  json stale = read;
+  stale["values"]["fork.spring.preload"] = 500.0;
+  auto again = client_.put("/setups/1", stale);
+  expect_problem(again, 409, "conflict");
+  EXPECT_EQ(again.doc["current_version"], 3);
+  EXPECT_EQ(client_.get("/setups/1").doc["values"]["fork.spring.preload"], lost_preload);
 }
 
 // ---- tracks -----------------------------------------------------------------------------------
