@@ -13,3 +13,12 @@ target_link_libraries(pitlane_load PRIVATE Threads::Threads)
 add_custom_target(bench_server
   COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/server_bench.sh" $<TARGET_FILE:pitlane-server> $<TARGET_FILE:pitlane_load>
   DEPENDS pitlane-server pitlane_load USES_TERMINAL)
+
+# The reliability load run (mixed reads, trims, sweeps, optimizations at 64 connections, zero
+# errors, RSS flat over 3 runs): `cmake --build build --target bench_reliability` runs it for 60 s
+# a run; ctest runs a 2 s version.
+add_custom_target(bench_reliability
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/reliability_load.sh" $<TARGET_FILE:pitlane-server> $<TARGET_FILE:pitlane_load> 60 3 64
+  DEPENDS pitlane-server pitlane_load USES_TERMINAL)
+add_test(NAME bench.reliability_load_short
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/reliability_load.sh" $<TARGET_FILE:pitlane-server> $<TARGET_FILE:pitlane_load> 2 2 64)

@@ -1,6 +1,7 @@
 // pitlane_load: a small HTTP/1.1 load client for pitlane-server on loopback. Keep-alive
 // connections each send one request after another (one write per request) and time every answer;
 // prints p50/p90/p99 latency and throughput. Bounded in requests and seconds; loopback only.
+// With --get/--post (repeatable) each connection cycles through that mix of requests instead.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -29,6 +30,10 @@ struct Options {
   std::string path = "/api/v1/trim";
   std::string body = R"({"vehicle_id":1,"conditions":[{"speed":60,"ax":-8,"ay":0,"front_brake_share":1}]})";
   std::string token;
+  struct Item {
+    std::string method, path, body;
+  };
+  std::vector<Item> mix;  // empty: POST path with body
 };
 
 using Clock = std::chrono::steady_clock;
@@ -80,12 +85,21 @@ struct RunResult {
   std::vector<double> latencies_us;
   long errors = 0;
   double seconds = 0;
+  int first_error = 0;  // the status of the first error (-1: a broken connection)
 };
 
-RunResult run(const Options& o) {
-  std::string request = "POST " + o.path + " HTTP/1.1\r\nHost: " + o.host + "\r\nContent-Type: application/json\r\n";
+std::string render(const Options& o, const Options::Item& item) {
+  std::string request = item.method + " " + item.path + " HTTP/1.1\r\nHost: " + o.host + "\r\n";
   if (!o.token.empty()) request += "Authorization: Bearer " + o.token + "\r\n";
-  request += "Content-Length: " + std::to_string(o.body.size()) + "\r\n\r\n" + o.body;
+  if (item.method == "GET") return request + "\r\n";
+  return request + "Content-Type: application/json\r\nContent-Length: " + std::to_string(item.body.size()) + "\r\n\r\n" + item.body;
+}
+
+RunResult run(const Options& o) {
+  std::vector<std::string> requests;
+  if (o.mix.empty()) requests.push_back(render(o, {"POST", o.path, o.body}));
+  for (const auto& item : o.mix) requests.push_back(render(o, item));
+  std::atomic<int> first_error{0};
 
   std::atomic<long> issued{0};
   std::vector<std::vector<double>> per(o.connections);
@@ -103,16 +117,20 @@ RunResult run(const Options& o) {
         ++ready;
         return;
       }
-      for (long i = 0; i < o.warmup / o.connections + 1; ++i) exchange(fd, request, buffer);
+      std::size_t k = static_cast<std::size_t>(c) % requests.size();  // connections start at different items
+      for (long i = 0; i < o.warmup / o.connections + 1; ++i) exchange(fd, requests[static_cast<std::size_t>(i) % requests.size()], buffer);
       ++ready;
       while (!go) std::this_thread::yield();
       per[c].reserve(static_cast<std::size_t>(o.requests / o.connections + 16));
       while (issued.fetch_add(1) < o.requests && Clock::now() < deadline) {
         const auto t0 = Clock::now();
-        const int status = exchange(fd, request, buffer);
+        const int status = exchange(fd, requests[k], buffer);
         const auto t1 = Clock::now();
-        if (status != 200) {
+        k = (k + 1) % requests.size();
+        if (status < 200 || status > 299) {
           ++errors[c];
+          int none = 0;
+          first_error.compare_exchange_strong(none, status == 0 ? -1 : status);
           if (status < 0) break;
           continue;
         }
@@ -132,6 +150,7 @@ RunResult run(const Options& o) {
     r.errors += errors[c];
   }
   std::sort(r.latencies_us.begin(), r.latencies_us.end());
+  r.first_error = first_error;
   return r;
 }
 
@@ -145,6 +164,7 @@ void usage() {
   std::fprintf(stderr,
                "usage: pitlane_load --port N [--connections N] [--requests N] [--seconds S] [--warmup N]\n"
                "                    [--path /api/v1/trim] [--body JSON] [--token T] [--host 127.0.0.1]\n"
+               "                    [--get PATH]... [--post PATH JSON]...   (a mix, cycled through)\n"
                "POSTs the body on N keep-alive connections to a server on loopback; prints latency percentiles\n"
                "and throughput. The host must be a 127.x.x.x address.\n");
 }
@@ -171,6 +191,11 @@ int main(int argc, char** argv) {
     else if (a == "--path") o.path = next();
     else if (a == "--body") o.body = next();
     else if (a == "--token") o.token = next();
+    else if (a == "--get") o.mix.push_back({"GET", next(), ""});
+    else if (a == "--post") {
+      const std::string path = next();
+      o.mix.push_back({"POST", path, next()});
+    }
     else {
       usage();
       return 1;
@@ -185,8 +210,10 @@ int main(int argc, char** argv) {
   o.max_seconds = std::min(o.max_seconds, 120.0);
   const RunResult r = run(o);
   const double n = static_cast<double>(r.latencies_us.size());
-  std::printf("%s %s: %d connection(s), %zu answers in %.2f s, %ld errors\n", "POST", o.path.c_str(), o.connections,
+  const std::string what = o.mix.empty() ? "POST " + o.path : "a mix of " + std::to_string(o.mix.size()) + " requests";
+  std::printf("%s: %d connection(s), %zu answers in %.2f s, %ld errors\n", what.c_str(), o.connections,
               r.latencies_us.size(), r.seconds, r.errors);
+  if (r.errors) std::printf("  first error: %s %d\n", r.first_error < 0 ? "connection" : "status", r.first_error);
   std::printf("  throughput %.0f requests/s\n", n / r.seconds);
   std::printf("  latency p50 %.0f us, p90 %.0f us, p99 %.0f us, max %.0f us\n", percentile(r.latencies_us, 0.5),
               percentile(r.latencies_us, 0.9), percentile(r.latencies_us, 0.99),
