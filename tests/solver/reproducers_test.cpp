@@ -43,12 +43,21 @@ TEST(ReproducerOptimize, TimeLimitBoundsTheSnappingToSettableValues) {
   req.targets = {t1, t2};
   req.time_limit = 0.05;
   req.max_iterations = 3;
+  // What the optimiser must spend whatever its limit: the trims before and after at every condition.
+  // Measured, so that the bound holds in a sanitizer build (10-20 times slower) as in a release one.
+  const Model m = model_of(reference_vehicle());
+  const auto b0 = std::chrono::steady_clock::now();
+  for (const Condition& c : req.conditions) (void)solve_trim(m, c);
+  const double one_pass = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
   const auto t0 = std::chrono::steady_clock::now();
   auto r = optimize(reference_vehicle(), req);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  // Generous: four times the limit, plus the before and after trims of every condition.
-  EXPECT_LT(wall, 0.25) << "status " << status_code(r->status) << ", reported time " << r->time << " s";
+  // Generous: twice the limit, and four passes over the conditions for the trims it must solve
+  // (before, after, after continuous, and one to spare); the overrun was 128 passes.
+  EXPECT_LT(wall, 2 * req.time_limit + 4 * one_pass)
+      << "status " << status_code(r->status) << ", reported time " << r->time << " s, one pass over the conditions "
+      << one_pass << " s";
 }
 
 }  // namespace
