@@ -746,13 +746,8 @@ Outcome Service::optimize(std::string_view body, const Caller& caller, std::opti
                              {{"/save_as", "the vehicle is inline: there is nowhere to store the setup"}}));
 
   const auto start = std::chrono::steady_clock::now();
-  auto result = [&] {
-    // One optimization at a time in the process: Ipopt's linear solver (Debian's sequential MUMPS)
-    // keeps global state, and two solves at once crashed the server under load (issue 6).
-    static std::mutex one_at_a_time;
-    std::lock_guard lock(one_at_a_time);
-    return pitlane::optimize((*resolved)->model.description, *request);
-  }();
+  // Safe to call from many threads: the optimiser serialises its Ipopt solves itself.
+  auto result = pitlane::optimize((*resolved)->model.description, *request);
   const double duration = seconds_since(start);
   if (!result) {
     Error e = result.error();

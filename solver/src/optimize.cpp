@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <set>
 
 #include "pitlane/solver/sensitivity.hpp"
@@ -289,6 +290,11 @@ struct Outcome {
 };
 
 Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const OptimizationRequest& req) {
+  // One Ipopt solve at a time in the process: its linear solver (Debian's sequential MUMPS) keeps
+  // global state, and two solves at once crashed the server under load. Trims and everything
+  // else in optimize() stay concurrent.
+  static std::mutex one_at_a_time;
+  std::lock_guard lock(one_at_a_time);
   Ipopt::SmartPtr<SetupNlp> nlp = new SetupNlp(ev, setup);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "pitlane/api/optimize_json.hpp"
 #include "pitlane/solver/optimize.hpp"
@@ -152,6 +153,26 @@ TEST(Optimize, ContinuousIndependentsMakeUpForSnappedOnes) {
   EXPECT_NEAR(std::fmod(k.settable, 1000.0), 0.0, 1e-9);  // onto the catalogue
   EXPECT_TRUE(r->targets[0].satisfied);
   EXPECT_LE(std::abs(r->targets[0].achieved_settable - 0.11), 1e-4 * 0.11);
+}
+
+// optimize() may be called from several threads at once (the server does): the same answers.
+TEST(Optimize, ConcurrentCallsGiveTheSameAnswers) {
+  const VehicleDescription v = reference_vehicle();
+  const OptimizationRequest req = read_case(2);
+  std::vector<std::optional<OptimizationResult>> out(4);
+  std::vector<std::thread> threads;
+  for (size_t i = 0; i < out.size(); ++i)
+    threads.emplace_back([&, i] {
+      auto r = optimize(v, req);
+      if (r) out[i] = *r;
+    });
+  for (auto& t : threads) t.join();
+  for (const auto& r : out) {
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->status, OptimizationStatus::optimal);
+    for (size_t j = 0; j < r->independents.size(); ++j)
+      EXPECT_DOUBLE_EQ(r->independents[j].settable, out[0]->independents[j].settable);
+  }
 }
 
 TEST(Optimize, TimeLimitStopsWithTheBestSoFar) {

@@ -95,6 +95,7 @@ struct OptimizationResult {
   double time = 0.0;  // s
 };
 
+// Thread-safe: the Ipopt solves inside are serialised (MUMPS keeps global state).
 // Errors (values, not exceptions): "invalid_request" with an issue per bad field (paths such as
 // "independents.1.path", "targets.0.condition"), "invalid_setup" for independents outside the
 // vehicle's adjustables in pit-lane mode.
