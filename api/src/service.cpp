@@ -746,8 +746,15 @@ Outcome Service::optimize(std::string_view body, const Caller& caller, std::opti
                              {{"/save_as", "the vehicle is inline: there is nowhere to store the setup"}}));
 
   const auto start = std::chrono::steady_clock::now();
-  // Safe to call from many threads: the optimiser serialises its Ipopt solves itself.
-  auto result = pitlane::optimize((*resolved)->model.description, *request);
+  // One optimisation at a time in the server: the optimiser serialises its Ipopt solves itself
+  // (MUMPS keeps global state), and whole optimisations queued one behind the other keep the
+  // trims and reads of other clients responsive under load rather than sharing the cores with
+  // several half-done optimisations.
+  auto result = [&] {
+    static std::mutex one_at_a_time;
+    std::lock_guard lock(one_at_a_time);
+    return pitlane::optimize((*resolved)->model.description, *request);
+  }();
   const double duration = seconds_since(start);
   if (!result) {
     Error e = result.error();
