@@ -53,9 +53,10 @@ TEST(ReproducerOptimize, TimeLimitBoundsTheSnappingToSettableValues) {
   auto r = optimize(reference_vehicle(), req);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  // Generous: twice the limit, and four passes over the conditions for the trims it must solve
-  // (before, after, after continuous, and one to spare); the overrun was 128 passes.
-  EXPECT_LT(wall, 2 * req.time_limit + 4 * one_pass)
+  // Generous: twice the limit, and ten passes over the conditions for the trims it must solve (the
+  // first with sensitivities, after, after continuous: about five passes under ASan, on one core);
+  // the overrun was 128 passes.
+  EXPECT_LT(wall, 2 * req.time_limit + 10 * one_pass)
       << "status " << status_code(r->status) << ", reported time " << r->time << " s, one pass over the conditions "
       << one_pass << " s";
 }
