@@ -40,7 +40,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     fuzz::check_error(r.error(), "optimize");
     return 0;
   }
-  fuzz::require(r->independents.size() == req->independents.size(), "a result without every independent");
+  // trim_failed stops before the optimisation, with the trims that failed and no independents.
+  if (r->status != OptimizationStatus::trim_failed)
+    fuzz::require(r->independents.size() == req->independents.size(), "a result without every independent");
+  else
+    fuzz::require(!r->trims_before.empty() && !r->message.empty(), "a trim_failed result without its trims");
   for (const auto& t : r->trims_before) fuzz::check_trim(t, "optimize: trims_before");
   for (const auto& t : r->trims_after) fuzz::check_trim(t, "optimize: trims_after");
   (void)api::optimization_result_to_json(*r).dump();

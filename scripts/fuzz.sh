@@ -5,6 +5,7 @@
 #   FUZZ_TARGETS   which targets (default: vehicle setup condition optimize_request)
 #   FUZZ_BUILD     build folder (default build-fuzz), configured with clang++-14 and PITLANE_FUZZ=ON
 #   FUZZ_JOBS      build parallelism (default: the number of cores)
+#   FUZZ_PARALLEL  targets fuzzed at once (default: the number of cores)
 # New inputs go to $FUZZ_BUILD/fuzz-work/<target> (kept between runs, never into the committed seeds
 # of fuzz/corpus/<target>); crashing inputs to $FUZZ_BUILD/fuzz-artifacts/<target>/. A finding is
 # fixed and its input committed to fuzz/corpus/<target>/ so every later run replays it first.
@@ -15,6 +16,7 @@ SECONDS_EACH="${FUZZ_SECONDS:-60}"
 TARGETS=(${FUZZ_TARGETS:-vehicle setup condition optimize_request})
 BUILD="${FUZZ_BUILD:-$ROOT/build-fuzz}"
 JOBS="${FUZZ_JOBS:-$(nproc)}"
+PARALLEL="${FUZZ_PARALLEL:-$(nproc)}"
 TIMEOUT="${FUZZ_TIMEOUT:-10}"
 CXX_FUZZ="${FUZZ_CXX:-clang++-14}"
 
@@ -28,18 +30,33 @@ cmake --build "$BUILD" -j"$JOBS" --target "${TARGETS[@]/#/fuzz_}"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 
-failed=()
-summary=()
-for t in "${TARGETS[@]}"; do
-  work="$BUILD/fuzz-work/$t"
-  artifacts="$BUILD/fuzz-artifacts/$t"
-  log="$BUILD/fuzz-$t.log"
+# One target per core at a time: each still gets FUZZ_SECONDS of a core of its own.
+run_target() {
+  local t="$1" work="$BUILD/fuzz-work/$1" artifacts="$BUILD/fuzz-artifacts/$1" log="$BUILD/fuzz-$1.log"
   mkdir -p "$work" "$artifacts"
-  echo "fuzz.sh: $t for ${SECONDS_EACH}s (log $log)"
-  rc=0
+  local rc=0
   "$BUILD/fuzz/fuzz_$t" -max_total_time="$SECONDS_EACH" -timeout="$TIMEOUT" -rss_limit_mb=2048 \
     -dict="$ROOT/fuzz/json.dict" -print_final_stats=1 -artifact_prefix="$artifacts/" \
     "$work" "$ROOT/fuzz/corpus/$t" >"$log" 2>&1 || rc=$?
+  echo "$rc" >"$BUILD/fuzz-$t.rc"
+}
+running=()
+for t in "${TARGETS[@]}"; do
+  echo "fuzz.sh: $t for ${SECONDS_EACH}s (log $BUILD/fuzz-$t.log)"
+  run_target "$t" &
+  running+=($!)
+  if ((${#running[@]} >= PARALLEL)); then
+    wait "${running[0]}"
+    running=("${running[@]:1}")
+  fi
+done
+wait
+
+failed=()
+summary=()
+for t in "${TARGETS[@]}"; do
+  log="$BUILD/fuzz-$t.log"
+  rc=$(cat "$BUILD/fuzz-$t.rc" 2>/dev/null || echo 1)
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
@@ -48,7 +65,7 @@ for t in "${TARGETS[@]}"; do
     failed+=("$t")
     echo "fuzz.sh: $t FAILED (exit $rc); the report:" >&2
     grep -E -A40 'ERROR: |runtime error|property broken|SUMMARY' "$log" | head -80 >&2 || tail -40 "$log" >&2
-    ls "$artifacts" >&2
+    ls "$BUILD/fuzz-artifacts/$t" >&2
   fi
 done
 printf '%s\n' "fuzz.sh: ${SECONDS_EACH}s per target" "${summary[@]}"
