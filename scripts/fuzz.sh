@@ -57,9 +57,10 @@ summary=()
 for t in "${TARGETS[@]}"; do
   log="$BUILD/fuzz-$t.log"
   rc=$(cat "$BUILD/fuzz-$t.rc" 2>/dev/null || echo 1)
-  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
-  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
+  # `|| true`: a target that died before its first line of statistics still gets its summary.
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1 || true)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1 || true)
+  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2 || true)
   summary+=("$(printf '%-17s %10s runs %8s/s  cov %6s  rc %s' "$t" "${runs:-?}" "${rate:-?}" "${cov:-?}" "$rc")")
   if ((rc != 0)); then
     failed+=("$t")

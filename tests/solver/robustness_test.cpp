@@ -61,7 +61,7 @@ void scale_body(RigidBody& b, Draw& d) {
   b.cg.z = d.shift(b.cg.z, 0.05);
 }
 
-// Parameters drawn within realistic ranges around the reference bike (see the file's header).
+// Parameters drawn within realistic ranges around the reference bike (README, Reliability).
 VehicleDescription random_vehicle(const VehicleDescription& ref, Draw& d) {
   VehicleDescription v = ref;
   scale_body(v.frame, d);
