@@ -7,30 +7,6 @@
 
 namespace pitlane::api::detail {
 
-std::string escape_token(std::string_view t) {
-  std::string out;
-  for (char ch : t) {
-    if (ch == '~') out += "~0";
-    else if (ch == '/') out += "~1";
-    else out += ch;
-  }
-  return out;
-}
-
-std::string type_name(const json& j) {
-  switch (j.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::boolean: return "a boolean";
-    case json::value_t::string: return "a string";
-    case json::value_t::array: return "an array";
-    case json::value_t::object: return "an object";
-    case json::value_t::number_integer:
-    case json::value_t::number_unsigned:
-    case json::value_t::number_float: return "a number";
-    default: return "an unsupported value";
-  }
-}
-
 void Issues::add(std::string_view code, std::string pointer, std::string message) {
   if (list_.empty()) code_ = code;
   else if (code_ != code) code_ = codes::invalid_request;

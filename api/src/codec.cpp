@@ -8,8 +8,6 @@
 
 namespace pitlane::api {
 
-namespace {
-
 std::string escape_token(std::string_view t) {
   std::string out;
   for (char ch : t) {
@@ -33,6 +31,8 @@ std::string type_name(const json& j) {
     default: return "an unsupported value";
   }
 }
+
+namespace {
 
 // Reads a vehicle by walking visit_vehicle. Every problem becomes an issue with its pointer; unknown
 // keys are reported so a typo never passes silently.

@@ -16,8 +16,8 @@ namespace pitlane::api::detail {
 
 using storage::Id;
 
-std::string escape_token(std::string_view token);
-std::string type_name(const json& j);
+using api::escape_token;  // codec.hpp
+using api::type_name;
 
 // Issues collected over a whole body; the failure's code is the one all issues share, or
 // invalid_request when they are of different kinds (a bad condition and a bad setup).

@@ -16,6 +16,11 @@ using nlohmann::json;
 // "fork.spring.stiffness" -> "/fork/spring/stiffness" (with ~ and / escaped as RFC 6901 says).
 std::string pointer_from_path(std::string_view dotted, std::string_view prefix = "");
 
+// One token of a JSON pointer, escaped as RFC 6901 says ("a/b" -> "a~1b").
+std::string escape_token(std::string_view token);
+// "a number", "a string", ... for messages about a value of the wrong type.
+std::string type_name(const json& j);
+
 // Parses JSON text; errors: "malformed_json" with the line and column.
 Result<json> parse_json(std::string_view text);
 
