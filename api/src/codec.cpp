@@ -279,6 +279,8 @@ std::string line_column(std::string_view text, size_t byte) {
   return "line " + std::to_string(line) + ", column " + std::to_string(col);
 }
 
+}  // namespace
+
 // The text with every byte that is not part of a well-formed UTF-8 sequence written as <0xNN>.
 // nlohmann quotes the bytes it last read in a parse error as they are; half a multi-byte character
 // there would make the error itself unserialisable (dump() throws on invalid UTF-8).
@@ -316,6 +318,8 @@ std::string printable(std::string_view text) {
   }
   return out;
 }
+
+namespace {
 
 // Accepts everything and keeps the position and token of the first error.
 struct OverflowFinder : nlohmann::json_sax<json> {

@@ -913,7 +913,7 @@ Outcome Service::list_runs(const QueryParams& query) {
     auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
     if (ec != std::errc() || end != text.data() + text.size() || v < lo || v > hi) {
       bad.push_back({"", name + " must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) +
-                             " (got '" + text + "')"});
+                             " (got '" + printable(text) + "')"});
       return std::nullopt;
     }
     return v;
@@ -932,9 +932,9 @@ Outcome Service::list_runs(const QueryParams& query) {
       q.track_id = number(name, value, 1, kMaxId);
     } else if (name == "kind") {
       q.kind = storage::kind_from_name(value);
-      if (!q.kind) bad.push_back({"", "kind must be trim, sweep or optimize (got '" + value + "')"});
+      if (!q.kind) bad.push_back({"", "kind must be trim, sweep or optimize (got '" + printable(value) + "')"});
     } else {
-      bad.push_back({"", "'" + name + "' is not a parameter of this route (limit, before, kind, vehicle_id, setup_id, track_id)"});
+      bad.push_back({"", "'" + printable(name) + "' is not a parameter of this route (limit, before, kind, vehicle_id, setup_id, track_id)"});
     }
   }
   if (!bad.empty()) return fail_with(failure(codes::invalid_query, bad[0].message, bad));

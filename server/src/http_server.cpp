@@ -260,7 +260,9 @@ struct HttpServer::Impl {
     if (status == 401) res.set_header("WWW-Authenticate", "Bearer realm=\"pitlane\"");
     res.status = status;
     common_headers(res);
-    res.set_content(body.dump(), "application/problem+json");
+    // A message that quotes the client's bytes is escaped where it is made; should one slip through
+    // with bytes that are not UTF-8, they become U+FFFD rather than an exception and a 500.
+    res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/problem+json");
   }
 
   void reply(httplib::Response& res, api::Reply r) {
@@ -480,6 +482,12 @@ Result<int> HttpServer::bind() {
   if (!impl_->http.bind_to_port(o.bind, o.port))
     return fail("cannot_bind", "cannot listen on " + o.bind + ":" + std::to_string(o.port) + " (in use, or not an address of this machine)");
   return o.port;
+}
+
+void HttpServer::handle(const httplib::Request& req, httplib::Response& res) {
+  impl_->begin_request(req);
+  impl_->dispatch(req, res);
+  impl_->access_log(req, res);
 }
 
 void HttpServer::serve() {

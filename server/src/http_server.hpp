@@ -14,6 +14,8 @@
 
 namespace httplib {
 class Server;
+struct Request;
+struct Response;
 }
 
 namespace pitlane::server {
@@ -56,6 +58,12 @@ class HttpServer {
   void stop();
 
   static const std::vector<RouteInfo>& routes();
+
+  // Answers one request that httplib has already read, as serve() would (request id, routing,
+  // access control, body checks, the service, problem+json, the access log), without a socket:
+  // the HTTP fuzzer (fuzz/fuzz_http.cpp) drives the request handling through it. Static files
+  // (--web) are httplib's and are not served here.
+  void handle(const httplib::Request& req, httplib::Response& res);
 
  private:
   struct Impl;

@@ -214,6 +214,10 @@ TEST_F(Hostile, RefusedRequestsGetTheRight4xxKeepTheServerUpAndChangeNoByte) {
       {"an injection-looking id", http("GET", "/api/v1/setups/1%20OR%201=1"), 404, "not_found"},
       {"an injection-looking query", http("GET", "/api/v1/runs?kind=trim%27%20OR%20%271%27=%271"), 400, "invalid_query"},
       {"a negative limit", http("GET", "/api/v1/runs?limit=-1"), 400, "invalid_query"},
+      // Bytes that are not UTF-8, quoted back in the message (found by fuzz/fuzz_http: it was a 500).
+      {"a query name that is not UTF-8", http("GET", "/api/v1/runs?%9E%9A=1"), 400, "invalid_query"},
+      {"a query value that is not UTF-8", http("GET", "/api/v1/runs?kind=%C3%28"), 400, "invalid_query"},
+      {"a route that is not UTF-8", http("GET", "/api/v1/%FF%FE"), 404, "not_found"},
       {"an id with a NUL", http("GET", "/api/v1/vehicles/1%00"), 404, "not_found"},
       // Path traversal out of the web directory.
       {"../", http("GET", "/../secret.txt"), 404, "not_found"},

@@ -18,6 +18,9 @@ std::string pointer_from_path(std::string_view dotted, std::string_view prefix =
 
 // One token of a JSON pointer, escaped as RFC 6901 says ("a/b" -> "a~1b").
 std::string escape_token(std::string_view token);
+// The text with every byte that is not part of well-formed UTF-8 written as <0xNN>: for messages
+// that quote what a client sent (a message with such bytes could not be serialised as JSON).
+std::string printable(std::string_view text);
 // "a number", "a string", ... for messages about a value of the wrong type.
 std::string type_name(const json& j);
 
