@@ -153,7 +153,8 @@ class SetupNlp : public Ipopt::TNLP {
     n = static_cast<Ipopt::Index>(s_.p0.size());
     m = static_cast<Ipopt::Index>(rows());
     nnz_jac = n * m;  // every trim quantity depends on every independent
-    nnz_h = 0;        // limited-memory Hessian
+    // Least squares: the Gauss-Newton Hessian, dense lower triangle; smallest change: limited memory.
+    nnz_h = s_.phase == Phase::least_squares ? n * (n + 1) / 2 : 0;
     style = C_STYLE;
     return true;
   }
@@ -238,6 +239,38 @@ class SetupNlp : public Ipopt::TNLP {
     return true;
   }
 
+  // Least squares only: the Gauss-Newton Hessian of the objective, obj_factor (reg I + sum_t w_t
+  // g_t g_t^T) with g_t = d residual_t / dz, exact but for the residuals' own curvature (small near
+  // a good fit) and for the curvature of holds and constraints (the multipliers' terms), which it
+  // leaves out. Positive definite, it gives Ipopt Newton-like steps on a problem whose residuals
+  // differ in stiffness by orders of magnitude, where a limited-memory update wandered.
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* z, bool, Ipopt::Number obj_factor, Ipopt::Index, const Ipopt::Number*,
+              bool, Ipopt::Index, Ipopt::Index* row, Ipopt::Index* col, Ipopt::Number* values) override {
+    if (values == nullptr) {
+      Ipopt::Index e = 0;
+      for (Ipopt::Index i = 0; i < n; ++i)
+        for (Ipopt::Index j = 0; j <= i; ++j, ++e) {
+          row[e] = i;
+          col[e] = j;
+        }
+      return true;
+    }
+    if (!at(n, z, true)) return false;
+    const auto& grad = ev_.gradients();
+    std::vector<double> g(n);
+    Ipopt::Index e = 0;
+    for (Ipopt::Index i = 0; i < n; ++i)
+      for (Ipopt::Index j = 0; j <= i; ++j, ++e) values[e] = i == j ? obj_factor * kRegularisation : 0.0;
+    for (size_t t = 0; t < s_.n_targets; ++t) {
+      for (Ipopt::Index j = 0; j < n; ++j) g[j] = grad[t][j] * s_.range[j] / s_.scale[t];
+      const double w = obj_factor * s_.target_weight[t];
+      e = 0;
+      for (Ipopt::Index i = 0; i < n; ++i)
+        for (Ipopt::Index j = 0; j <= i; ++j, ++e) values[e] += w * g[i] * g[j];
+    }
+    return true;
+  }
+
   bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number, Ipopt::Number, Ipopt::Number,
                              Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
                              const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
@@ -299,7 +332,8 @@ Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const Optimizatio
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  app->Options()->SetStringValue("hessian_approximation",
+                                  setup.phase == Phase::least_squares ? "exact" : "limited-memory");
   app->Options()->SetNumericValue("tol", 1e-10);
   app->Options()->SetNumericValue("acceptable_tol", 1e-7);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
@@ -593,7 +627,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   }
   std::vector<double> best_p = p_opt;
   double best_merit = std::numeric_limits<double>::infinity();
-  bool any_settable = false;
+  std::vector<std::pair<double, std::vector<double>>> candidates;  // (merit, settable p), every combination
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - started).count(); };
   for (size_t code = 0; code < combos; ++code) {
     // The time limit holds here too: the nearest settable values (code 0) are always tried.
@@ -605,27 +639,31 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       rest /= choices[j].size();
     }
     if (!ev.evaluate(p, false)) continue;
-    const double mer = merit(ev.values());
-    if (mer < best_merit) {
-      best_merit = mer;
-      best_p = p;
-      any_settable = true;
-    }
+    candidates.emplace_back(merit(ev.values()), std::move(p));
   }
-  if (!any_settable) best_p = p_opt;
+  std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const bool any_settable = !candidates.empty();
+  if (any_settable) {
+    best_merit = candidates.front().first;
+    best_p = candidates.front().second;
+  }
   // With the discrete hardware set, the continuous independents (preloads) take up what the
-  // snapping lost: the same problem over them alone, from the base setup.
+  // snapping lost: the same problem over them alone, from the base setup. Tried on the best few
+  // combinations, not only the best before polishing: the nearest spring may leave the preload at
+  // its bound where the next one lets it make up the difference (the paper's case 4).
+  constexpr size_t kPolished = 4;
   const bool some_discrete = std::count(discrete.begin(), discrete.end(), true) > 0;
   const bool some_continuous = std::count(discrete.begin(), discrete.end(), false) > 0;
-  if (any_settable && some_discrete && some_continuous && best_merit > 0.0 && !out.timed_out &&
-      elapsed() < 0.5 * req.time_limit) {
+  for (size_t c = 0; c < std::min(kPolished, candidates.size()); ++c) {
+    if (!(some_discrete && some_continuous && best_merit > 0.0 && !out.timed_out && elapsed() < 0.5 * req.time_limit)) break;
+    const std::vector<double>& hardware = candidates[c].second;
     VehicleDescription fixed = base;
     OptimizationRequest sub = req;
     sub.independents.clear();
     std::vector<size_t> map;
     for (size_t j = 0; j < paths.size(); ++j) {
       if (discrete[j]) {
-        (void)set_parameter(fixed, paths[j], best_p[j]);
+        (void)set_parameter(fixed, paths[j], hardware[j]);
       } else {
         Independent ind = req.independents[j];
         ind.initial = p0[j];
@@ -637,7 +675,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     sub.time_limit = req.time_limit - elapsed();
     sub.derivative_test = false;
     if (auto polished = optimize(fixed, sub)) {
-      std::vector<double> p = best_p;
+      std::vector<double> p = hardware;
       for (size_t k = 0; k < map.size(); ++k) p[map[k]] = polished->independents[k].optimized;
       if (ev.evaluate(p, false) && merit(ev.values()) < best_merit) {
         best_merit = merit(ev.values());
@@ -658,7 +696,9 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   for (size_t t = 0; t < req.targets.size(); ++t) {
     const auto& tg = req.targets[t];
     MeasureResult mr{tg.condition, tg.quantity, tg.value, 0, 0, initial_values[t], continuous_values[t], settable_values[t], true};
-    const double allowed = std::max(tg.tolerance, 1e-4 * setup.scale[t]);
+    // A tolerance band is met to the optimiser's precision (constr_viol_tol, 1e-8 of the scale): a
+    // target it leaves on the band's edge is met, not missed by 1e-8.
+    const double allowed = std::max(tg.tolerance + 1e-6 * setup.scale[t], 1e-4 * setup.scale[t]);
     mr.satisfied = std::abs(settable_values[t] - tg.value) <= allowed;
     if (std::abs(continuous_values[t] - tg.value) > allowed) all_targets = false;
     res.targets.push_back(mr);

@@ -66,9 +66,13 @@ TEST(api_vehicle_codec, reference_file_parses_validates_and_builds) {
 
   auto m = build_model(*v);
   ASSERT_TRUE(m) << describe(m.error());
-  // frame 144 + rider 72 + front assembly 12 + fork unsprung 8 + swingarm 10 + wheels 11 + 15.
-  EXPECT_NEAR(m->total_mass, 272.0, 1e-9);
-  EXPECT_NEAR(m->chassis.mass, 216.0, 1e-9);
+  // The sum of the parts: frame + rider + front assembly + fork unsprung + swingarm + both wheels;
+  // the chassis is frame + rider.
+  const double parts = v->frame.mass + v->rider.mass + v->front_assembly.mass + v->fork.unsprung_mass +
+                       v->swingarm.body.mass + v->front_wheel.mass + v->rear_wheel.mass;
+  EXPECT_GT(parts, 200.0);
+  EXPECT_NEAR(m->total_mass, parts, 1e-9);
+  EXPECT_NEAR(m->chassis.mass, v->frame.mass + v->rider.mass, 1e-9);
   // The linkage closes at full extension with the swingarm near horizontal, not on a far root.
   EXPECT_TRUE(std::isfinite(m->swingarm_angle_extended));
   EXPECT_LT(std::abs(m->swingarm_angle_extended), 0.5);
@@ -200,8 +204,10 @@ TEST(api_vehicle_codec, inertia_must_satisfy_the_triangle_inequality) {
 }
 
 TEST(api_vehicle_codec, crown_radius_must_be_smaller_than_the_wheel) {
-  const Error e = refused(with("/tires/front/crown_radius", 0.30));  // equal to the wheel radius
-  EXPECT_TRUE(has_issue(e, "/tires/front/crown_radius", "must be smaller than the wheel radius (0.3 m)"));
+  const double wheel = reference_json()["wheels"]["front"]["radius"].get<double>();
+  const Error e = refused(with("/tires/front/crown_radius", wheel));  // equal to the wheel radius
+  EXPECT_TRUE(has_issue(e, "/tires/front/crown_radius", "must be smaller than the wheel radius"));
+  EXPECT_TRUE(has_issue(refused(with("/wheels/front/radius", 0.04)), "/tires/front/crown_radius", "(0.04 m)"));
   EXPECT_TRUE(has_issue(refused(with("/tires/rear/crown_radius", 0.4)), "/tires/rear/crown_radius", "smaller"));
 }
 

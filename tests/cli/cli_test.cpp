@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <functional>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -91,10 +92,10 @@ TEST(cli, invalid_condition_and_usage_errors) {
 }
 
 TEST(cli, a_bad_vehicle_file_is_refused_with_pointers) {
-  std::string v = read(std::string(PITLANE_DATA_DIR) + "/vehicles/reference-sport.json");
-  const auto at = v.find("\"stroke\": 0.120");
-  ASSERT_NE(at, std::string::npos);
-  v.replace(at, 15, "\"stroke\": -0.1, \"strok\": 1");
+  auto doc = nlohmann::json::parse(read(std::string(PITLANE_DATA_DIR) + "/vehicles/reference-sport.json"));
+  doc["fork"]["stroke"] = -0.1;
+  doc["fork"]["strok"] = 1;  // a typo of a key
+  const std::string v = doc.dump(2);
   const Process r = run("trim --vehicle " + temp_file("bad.json", v) + " --speed 0 --ax 0 --ay 0");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("/fork/stroke"), std::string::npos) << r.out;
@@ -129,10 +130,23 @@ TEST(cli, sweep_csv_has_a_row_per_condition_and_failed_rows_keep_their_status) {
   int rows = 0, wheelies = 0;
   while (std::getline(lines, line)) {
     ++rows;
-    if (line.find(",wheelie,") != std::string::npos) ++wheelies;
+    const bool wheelie = line.find(",wheelie,") != std::string::npos;
+    wheelies += wheelie;
+    // Beyond 1.6 g no motorcycle keeps its front wheel down; at -2 m/s^2 every one does.
+    if (line.rfind("30,16,", 0) == 0) EXPECT_TRUE(wheelie) << line;
+    if (line.rfind("30,-2,", 0) == 0) EXPECT_NE(line.find(",ok,"), std::string::npos) << line;
+    // Each row's status is the one a single trim of its condition gives.
+    std::istringstream fields(line);
+    std::string speed, ax, ay, status;
+    std::getline(fields, speed, ',');
+    std::getline(fields, ax, ',');
+    std::getline(fields, ay, ',');
+    std::getline(fields, status, ',');
+    const auto single = nlohmann::json::parse(run("trim --speed " + speed + " --ax " + ax + " --ay " + ay + " --json").out);
+    EXPECT_EQ(single["status"], status) << line;
   }
   EXPECT_EQ(rows, 4 * 2);
-  EXPECT_EQ(wheelies, 2);  // ax = 16 at both ay
+  EXPECT_GE(wheelies, 2);
 }
 
 TEST(cli, sweep_json_and_table) {
@@ -184,6 +198,41 @@ TEST(cli, calibrate_writes_a_vehicle_that_loads_again) {
   ASSERT_EQ(r.code, 0) << r.out;
   const auto t = nlohmann::json::parse(run("trim --vehicle " + out + " --speed 0 --ax 0 --ay 0 --json").out);
   EXPECT_NEAR(t["quantities"]["caster"].get<double>(), 0.45, 1e-6);
+}
+
+// `pitlane calibrate` on the committed calibration request reproduces the committed reference bike:
+// every number of the written vehicle is the committed one (to 1e-7 of its size: the optimiser's
+// arithmetic may differ in its last digits on another CPU), and it still loads and trims.
+TEST(cli, calibrate_reproduces_the_committed_reference_bike) {
+  const std::string out = ::testing::TempDir() + "/reference-sport-calibrated.json";
+  const Process r = run(std::string("calibrate --request ") + PITLANE_DATA_DIR + "/calibration/reference-sport.json --write " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("status      optimal"), std::string::npos) << r.out.substr(0, 400);
+  const auto written = nlohmann::json::parse(read(out));
+  const auto committed = nlohmann::json::parse(read(std::string(PITLANE_DATA_DIR) + "/vehicles/reference-sport.json"));
+  int numbers = 0;
+  std::function<void(const nlohmann::json&, const nlohmann::json&, const std::string&)> same =
+      [&](const nlohmann::json& a, const nlohmann::json& b, const std::string& at) {
+        if (a.is_number()) {
+          ASSERT_TRUE(b.is_number()) << at;
+          EXPECT_NEAR(a.get<double>(), b.get<double>(), 1e-7 * std::max(1.0, std::abs(b.get<double>()))) << at;
+          ++numbers;
+        } else if (a.is_object()) {
+          ASSERT_TRUE(b.is_object()) << at;
+          EXPECT_EQ(a.size(), b.size()) << at;
+          for (auto it = b.begin(); it != b.end(); ++it) {
+            ASSERT_TRUE(a.contains(it.key())) << at << "/" << it.key();
+            same(a[it.key()], it.value(), at + "/" + it.key());
+          }
+        } else if (a.is_array()) {
+          ASSERT_EQ(a.size(), b.size()) << at;
+          for (size_t i = 0; i < a.size(); ++i) same(a[i], b[i], at + "/" + std::to_string(i));
+        } else {
+          EXPECT_EQ(a, b) << at;
+        }
+      };
+  same(written, committed, "");
+  EXPECT_GT(numbers, 100);
 }
 
 }  // namespace

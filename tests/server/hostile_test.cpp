@@ -174,7 +174,12 @@ TEST_F(Hostile, RefusedRequestsGetTheRight4xxKeepTheServerUpAndChangeNoByte) {
       {"deep objects", post("/trim", deep_objects), 400, "json_too_deep"},
       // Numbers out of any range.
       {"1e400 as a speed", post("/trim", R"({"vehicle_id":1,"conditions":[{"speed":1e400,"ax":0,"ay":0}]})"), 400, "malformed_json"},
-      {"-1e400 in a vehicle", post("/vehicles", [&] { auto v = vehicle().dump(); return v.replace(v.find("144.0"), 5, "-1e400"); }()),
+      {"-1e400 in a vehicle", post("/vehicles", [&] {
+         json doc = vehicle();
+         doc["frame"]["mass"] = 12345.5;  // a mark to put the unparseable number in its place
+         auto v = doc.dump();
+         return v.replace(v.find("12345.5"), 7, "-1e400");
+       }()),
        400, "malformed_json"},  // beyond a double: refused by the parser, with line and column
       {"a 30-digit vehicle id", post("/trim", R"({"vehicle_id":123456789012345678901234567890,"conditions":[{"speed":40,"ax":0,"ay":0}]})"),
        422, "invalid_request"},

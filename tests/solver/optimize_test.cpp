@@ -78,6 +78,35 @@ TEST(Optimize, ThePapersFourCasesReachTheirTargetsWithinBounds) {
   }
 }
 
+// The committed reference bike is the calibrated one: its trims at the conditions of the paper's
+// calibration rows (data/reference/paper-cases.json, as the paper gives them: front brake only in
+// the braking rows) meet every row within the paper's calibration_tolerance.
+TEST(Calibration, TheCommittedBikeMeetsEveryRowOfThePaper) {
+  std::ifstream in(std::string(PITLANE_DATA_DIR) + "/reference/paper-cases.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  auto paper = api::parse_json(text.str());
+  ASSERT_TRUE(paper.has_value());
+  const auto& rows = (*paper)["calibration"];
+  const auto& tolerance = (*paper)["calibration_tolerance"];
+  ASSERT_EQ(rows.size(), 4u);
+  const Model m = model_of(reference_vehicle());
+  int checked = 0;
+  for (const auto& row : rows) {
+    auto c = api::condition_from_json(row["condition"]);
+    ASSERT_TRUE(c.has_value()) << c.error().message;
+    const TrimResult t = solved(m, *c);
+    for (auto it = row["quantities"].begin(); it != row["quantities"].end(); ++it) {
+      const auto q = quantity_by_name(it.key());
+      ASSERT_TRUE(q.has_value()) << it.key();
+      const double target = it.value().get<double>(), tol = tolerance[it.key()].get<double>();
+      EXPECT_LE(std::abs(t[*q] - target), tol) << c->name << " " << it.key() << ": " << t[*q] << " against " << target;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 14);
+}
+
 TEST(Optimize, AnUnreachableTargetGivesTheClosestSetupWithinBounds) {
   const VehicleDescription v = reference_vehicle();
   OptimizationRequest req;
@@ -136,7 +165,7 @@ TEST(Optimize, SnapsToSettableValuesAndReportsHonestTrims) {
   for (size_t c = 0; c < req.conditions.size(); ++c) {
     const TrimResult fresh = solved(m, req.conditions[c]);
     for (int q = 0; q < kQuantityCount; ++q)
-      EXPECT_NEAR(r->trims_after[c].quantities[q], fresh.quantities[q], 1e-7 * std::max(1.0, std::abs(fresh.quantities[q])));
+      EXPECT_NEAR(r->trims_after[c].quantities[q], fresh.quantities[q], agreement(m, q, fresh.quantities[q]));
   }
   for (const auto& t : r->targets) EXPECT_EQ(t.achieved_settable, r->trims_after[0][*quantity_by_name(t.quantity)]);
 }

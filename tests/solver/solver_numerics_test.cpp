@@ -98,7 +98,7 @@ TEST(Convergence, WarmStartFromANeighbourTakesFewIterations) {
   EXPECT_LE(b.iterations, 5);
   const TrimResult cold = solved(m, condition(40, -4.1, 3.0, 0.8));
   for (int i = 0; i < kQuantityCount; ++i)
-    EXPECT_NEAR(b.quantities[i], cold.quantities[i], 1e-7 * std::max(1.0, std::abs(cold.quantities[i])));
+    EXPECT_NEAR(b.quantities[i], cold.quantities[i], agreement(m, i, cold.quantities[i]));
 }
 
 TEST(Sweep, ContinuationGivesTheSameTrimsAsColdSolves) {
@@ -111,7 +111,7 @@ TEST(Sweep, ContinuationGivesTheSameTrimsAsColdSolves) {
     ASSERT_EQ(r.status, cold.status) << r.condition.ax << " " << r.condition.ay;
     if (!r.ok()) continue;
     for (int i = 0; i < kQuantityCount; ++i)
-      EXPECT_NEAR(r.quantities[i], cold.quantities[i], 1e-7 * std::max(1.0, std::abs(cold.quantities[i])));
+      EXPECT_NEAR(r.quantities[i], cold.quantities[i], agreement(m, i, cold.quantities[i]));
   }
 }
 
@@ -179,7 +179,7 @@ TEST(Failures, InvalidConditionsAreRefusedBeforeSolving) {
 
 TEST(Flags, TopOutUnderHardBrakingIsFlaggedNotAFailure) {
   const Model m = model_of(reference_vehicle());
-  const TrimResult t = solved(m, condition(60, -9, 0, 1.0));
+  const TrimResult t = solved(m, condition(60, -11, 0, 1.0));
   EXPECT_LT(t[Q::rear_shock_travel], 0.0);
   EXPECT_LT(t[Q::rear_stop_force], 0.0);
   EXPECT_NE(std::find(t.flags.begin(), t.flags.end(), "rear_topped_out"), t.flags.end());

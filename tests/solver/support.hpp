@@ -30,6 +30,17 @@ inline Model model_of(const VehicleDescription& v) {
   return *m;
 }
 
+// How closely two converged trims of the same condition (a warm start and a cold one, say) must
+// agree in quantity i: 1e-7 of its size, but for forces and torques of the size of the weight
+// (1 m lever), not of their own: Newton stops on a residual scaled by the loads, so a small force
+// (a -16 N rolling resistance) is as exact in newtons as a large one, not in relative terms.
+inline double agreement(const Model& m, int i, double value) {
+  const double weight = m.total_mass * 9.81;
+  const Unit u = quantity_table()[static_cast<size_t>(i)].unit;
+  const double scale = (u == Unit::n || u == Unit::n_m) ? weight : 1.0;
+  return 1e-7 * std::max({1.0, std::abs(value), scale});
+}
+
 // No aerodynamics, no rolling resistance, no wheel spin inertia: the assumptions of the textbook forms.
 inline VehicleDescription ideal(VehicleDescription v) {
   v.aero.cda = 0.0;
