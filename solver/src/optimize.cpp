@@ -10,6 +10,7 @@
 // s = max(|value|, 1e-3) for a target, the quantity's initial magnitude for holds and constraints.
 #include "pitlane/solver/optimize.hpp"
 
+#include <Eigen/Dense>
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
@@ -641,21 +642,77 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     if (!ev.evaluate(p, false)) continue;
     candidates.emplace_back(merit(ev.values()), std::move(p));
   }
-  std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   const bool any_settable = !candidates.empty();
-  if (any_settable) {
-    best_merit = candidates.front().first;
-    best_p = candidates.front().second;
-  }
+  for (const auto& [m, p] : candidates)
+    if (m < best_merit) {
+      best_merit = m;
+      best_p = p;
+    }
   // With the discrete hardware set, the continuous independents (preloads) take up what the
-  // snapping lost: the same problem over them alone, from the base setup. Tried on the best few
-  // combinations, not only the best before polishing: the nearest spring may leave the preload at
-  // its bound where the next one lets it make up the difference (the paper's case 4).
+  // snapping lost: the same problem over them alone, from the base setup. Which combinations to
+  // polish: the nearest spring may leave the preload on its bound where the next one lets it make
+  // up the difference (the paper's case 4), so each combination is ranked by the merit a
+  // linearised polish predicts (the continuous independents' least-norm correction from the
+  // gradients there, clamped to their bounds), and the best few are polished in that order until
+  // one meets every target.
   constexpr size_t kPolished = 4;
   const bool some_discrete = std::count(discrete.begin(), discrete.end(), true) > 0;
   const bool some_continuous = std::count(discrete.begin(), discrete.end(), false) > 0;
+  if (some_discrete && some_continuous && best_merit > 0.0 && candidates.size() > 1) {
+    std::vector<size_t> cont;
+    for (size_t j = 0; j < paths.size(); ++j)
+      if (!discrete[j]) cont.push_back(j);
+    const size_t rows_n = req.targets.size() + req.hold.size();
+    auto predicted = [&](const std::vector<double>& p) {
+      if (!ev.evaluate(p, true)) return std::numeric_limits<double>::infinity();
+      const auto& q = ev.values();
+      const auto& g = ev.gradients();
+      // Rows: sqrt(weight) * residual / scale, as the merit counts them (holds at its 1e3).
+      Eigen::VectorXd r(rows_n);
+      Eigen::MatrixXd J(rows_n, cont.size());
+      for (size_t k = 0; k < rows_n; ++k) {
+        const bool target = k < req.targets.size();
+        const double w = std::sqrt(target ? req.targets[k].weight : 1e3) / setup.scale[k];
+        r[k] = w * (q[k] - (target ? req.targets[k].value : setup.hold_value[k - req.targets.size()]));
+        for (size_t c = 0; c < cont.size(); ++c) J(k, c) = w * g[k][cont[c]];
+      }
+      // Least-norm step; an independent the step pushes through a bound is held there and the rest
+      // solved again.
+      std::vector<bool> held(cont.size(), false);
+      Eigen::VectorXd step = Eigen::VectorXd::Zero(cont.size());
+      for (size_t pass = 0; pass <= cont.size(); ++pass) {
+        Eigen::MatrixXd Jf(rows_n, cont.size());
+        Eigen::VectorXd rf = r;
+        for (size_t c = 0; c < cont.size(); ++c) {
+          Jf.col(c) = held[c] ? Eigen::VectorXd::Zero(rows_n) : Eigen::VectorXd(J.col(c));
+          if (held[c]) rf += J.col(c) * step[c];
+        }
+        const Eigen::VectorXd d = Jf.completeOrthogonalDecomposition().solve(-rf);
+        bool clamped = false;
+        for (size_t c = 0; c < cont.size(); ++c) {
+          if (held[c]) continue;
+          const size_t j = cont[c];
+          const double lo = req.independents[j].min - p[j], hi = req.independents[j].max - p[j];
+          step[c] = d[c];
+          if (d[c] < lo || d[c] > hi) {
+            step[c] = std::clamp(d[c], lo, hi);
+            held[c] = clamped = true;
+          }
+        }
+        if (!clamped) break;
+      }
+      std::vector<double> lin(q.begin(), q.end());
+      for (size_t k = 0; k < rows_n; ++k)
+        for (size_t c = 0; c < cont.size(); ++c) lin[k] += g[k][cont[c]] * step[c];
+      return merit(lin);
+    };
+    for (auto& [m, p] : candidates) m = std::min(m, predicted(p));
+  }
+  std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (size_t c = 0; c < std::min(kPolished, candidates.size()); ++c) {
     if (!(some_discrete && some_continuous && best_merit > 0.0 && !out.timed_out && elapsed() < 0.5 * req.time_limit)) break;
+    // Sorted by predicted merit: once even the prediction cannot beat what a polish achieved, stop.
+    if (c > 0 && candidates[c].first >= best_merit) break;
     const std::vector<double>& hardware = candidates[c].second;
     VehicleDescription fixed = base;
     OptimizationRequest sub = req;
@@ -677,11 +734,16 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     if (auto polished = optimize(fixed, sub)) {
       std::vector<double> p = hardware;
       for (size_t k = 0; k < map.size(); ++k) p[map[k]] = polished->independents[k].optimized;
-      if (ev.evaluate(p, false) && merit(ev.values()) < best_merit) {
+      const bool improved = ev.evaluate(p, false) && merit(ev.values()) < best_merit;
+      if (improved) {
         best_merit = merit(ev.values());
         best_p = p;
       }
       iterations += polished->iterations;
+      const bool all_met = std::all_of(polished->targets.begin(), polished->targets.end(), [](const auto& t) { return t.satisfied; }) &&
+                           std::all_of(polished->holds.begin(), polished->holds.end(), [](const auto& t) { return t.satisfied; }) &&
+                           std::all_of(polished->constraints.begin(), polished->constraints.end(), [](const auto& t) { return t.satisfied; });
+      if (improved && all_met && polished->status == OptimizationStatus::optimal) break;  // nothing left to make up
     }
   }
   ev.evaluate(best_p, false);
