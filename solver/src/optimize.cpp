@@ -8,6 +8,8 @@
 // Phase B (Phase A infeasible, or more targets than independents): min 1/2 sum w_t ((q_t - v_t)/s_t)^2
 //   + eps/2 |z|^2 under the same holds and constraints: the closest reachable setup.
 // s = max(|value|, 1e-3) for a target, the quantity's initial magnitude for holds and constraints.
+// Hessians (exact_hessian): Gauss-Newton in Phase B; in Phase A the identity for a few independents,
+// a limited-memory update for many.
 #include "pitlane/solver/optimize.hpp"
 
 #include <Eigen/Dense>
@@ -154,8 +156,7 @@ class SetupNlp : public Ipopt::TNLP {
     n = static_cast<Ipopt::Index>(s_.p0.size());
     m = static_cast<Ipopt::Index>(rows());
     nnz_jac = n * m;  // every trim quantity depends on every independent
-    // Least squares: the Gauss-Newton Hessian, dense lower triangle; smallest change: limited memory.
-    nnz_h = s_.phase == Phase::least_squares ? n * (n + 1) / 2 : 0;
+    nnz_h = n * (n + 1) / 2;  // dense lower triangle, used when exact_hessian() says so
     style = C_STYLE;
     return true;
   }
@@ -240,7 +241,8 @@ class SetupNlp : public Ipopt::TNLP {
     return true;
   }
 
-  // Least squares only: the Gauss-Newton Hessian of the objective, obj_factor (reg I + sum_t w_t
+  // Smallest change: obj_factor I, the objective's Hessian (see exact_hessian). Least squares: the
+  // Gauss-Newton Hessian of the objective, obj_factor (reg I + sum_t w_t
   // g_t g_t^T) with g_t = d residual_t / dz, exact but for the residuals' own curvature (small near
   // a good fit) and for the curvature of holds and constraints (the multipliers' terms), which it
   // leaves out. Positive definite, it gives Ipopt Newton-like steps on a problem whose residuals
@@ -256,10 +258,15 @@ class SetupNlp : public Ipopt::TNLP {
         }
       return true;
     }
+    Ipopt::Index e = 0;
+    if (s_.phase == Phase::smallest_change) {
+      for (Ipopt::Index i = 0; i < n; ++i)
+        for (Ipopt::Index j = 0; j <= i; ++j, ++e) values[e] = i == j ? obj_factor : 0.0;
+      return true;
+    }
     if (!at(n, z, true)) return false;
     const auto& grad = ev_.gradients();
     std::vector<double> g(n);
-    Ipopt::Index e = 0;
     for (Ipopt::Index i = 0; i < n; ++i)
       for (Ipopt::Index j = 0; j <= i; ++j, ++e) values[e] = i == j ? obj_factor * kRegularisation : 0.0;
     for (size_t t = 0; t < s_.n_targets; ++t) {
@@ -323,6 +330,18 @@ struct Outcome {
   int iterations = 0;
 };
 
+// Which Hessian Ipopt gets. Least squares: Gauss-Newton (SetupNlp::eval_h). Smallest change with a
+// few independents (the pit lane's problems): the objective's own, the identity, leaving out the
+// constraints' curvature; each of Debian MUMPS's solves has a fixed cost far above these tiny
+// systems, and a limited-memory update spends several solves an iteration on its low-rank terms:
+// the identity takes about as many iterations for 16-47% fewer instructions on the paper's four
+// cases, 25% less time on the 6 x 5 benchmark. With many independents (calibration, 32) the
+// constraints' curvature matters: the update reaches the same point in 45 iterations against 109.
+constexpr int kExactHessianUpTo = 8;
+bool exact_hessian(const SetupNlp::Setup& setup) {
+  return setup.phase == Phase::least_squares || setup.p0.size() <= static_cast<size_t>(kExactHessianUpTo);
+}
+
 Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const OptimizationRequest& req) {
   // One Ipopt solve at a time in the process: its linear solver (Debian's sequential MUMPS) keeps
   // global state, and two solves at once crashed the server under load. Trims and everything
@@ -333,8 +352,7 @@ Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const Optimizatio
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation",
-                                  setup.phase == Phase::least_squares ? "exact" : "limited-memory");
+  app->Options()->SetStringValue("hessian_approximation", exact_hessian(setup) ? "exact" : "limited-memory");
   app->Options()->SetNumericValue("tol", 1e-10);
   app->Options()->SetNumericValue("acceptable_tol", 1e-7);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
