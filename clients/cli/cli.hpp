@@ -1,19 +1,32 @@
-// Shared pieces of the pitlane CLI's commands: exit codes, error printing, loading vehicles and setups.
+// Shared pieces of the pitlane CLI's commands: exit codes, error printing, loading vehicles and
+// setups, command-line values with units, the tables (one printer for in-process results and for a
+// server's replies: both are the api codecs' JSON) and the commands that talk to a server.
 #pragma once
 
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
+#include <vector>
 
+#include "pitlane/api/units.hpp"
 #include "pitlane/solver/error.hpp"
 #include "pitlane/solver/model.hpp"
+#include "pitlane/solver/trim.hpp"
 
 namespace pitlane::cli {
 
+using nlohmann::json;
+
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitUsage = 1;
-inline constexpr int kExitRefused = 2;
+inline constexpr int kExitRefused = 2;      // refused input, no equilibrium, or the server said no
+inline constexpr int kExitUnreachable = 3;  // the server cannot be reached (refused, DNS, timeout)
 
 void print_error(const Error& e, bool as_json);
-Result<std::string> read_file(const std::string& path);
+Result<std::string> read_file(const std::string& path);  // "-" reads stdin
 
 struct LoadedVehicle {
   VehicleDescription vehicle;  // with the setup applied
@@ -25,5 +38,68 @@ Result<LoadedVehicle> load_vehicle(const std::string& vehicle_path, const std::s
 Result<Model> build(const VehicleDescription& vehicle, const Setup& overrides);
 
 int run_optimize(const std::string& request_path, bool as_json, bool calibrate, const std::string& write_path);
+
+// ---- command-line values (args.cpp) -----------------------------------------------------------
+
+struct ConditionArgs {
+  std::string speed = "0", ax = "0", ay = "0";
+  double front_brake_share = 0.5, engine_brake_share = 0.0;
+  std::string name;
+};
+// "216km/h", "-0.8g", "6m/s2" or SI; errors name the flag.
+Result<double> parse_arg(const std::string& text, api::InputKind kind, const char* flag);
+// FROM:TO:STEP (or one value) of an acceleration axis, with the sweep's limits.
+Result<SweepAxis> parse_range(const std::string& text, const char* flag);
+// The condition of --speed/--ax/--ay and the brake shares (ax, ay not parsed when `with_accelerations` is false).
+Result<Condition> condition_from_args(const ConditionArgs& args, bool with_accelerations);
+
+// ---- tables (tables.cpp): from the codecs' JSON, SI in, engineering units out ------------------
+
+// One trim (api::trim_to_json's shape).
+void print_trim_table(std::string_view vehicle_name, const json& trim);
+// Rows of a sweep ({"trims": [...]}'s array) at one speed.
+void print_sweep_table(std::string_view vehicle_name, double speed, const json& trims);
+// An optimisation result (api::optimization_result_to_json's shape) on its base vehicle (units,
+// workshop terms: the settable values are applied to a copy of it).
+void print_optimize_table(const VehicleDescription& base, const json& result);
+
+// ---- against a server (remote.cpp) ------------------------------------------------------------
+
+struct ServerArgs {
+  std::string url;    // --server, or $PITLANE_SERVER
+  std::string token;  // --token, or $PITLANE_TOKEN
+  bool explicit_url = false;  // given on the command line (not only in the environment)
+};
+
+// What a trim, sweep or optimisation names on the server.
+struct StoredIds {
+  std::int64_t vehicle_id = 0, setup_id = 0, track_id = 0;
+  bool any() const { return vehicle_id || setup_id || track_id; }
+};
+
+int remote_trim(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, bool has_condition,
+                bool as_json);
+int remote_sweep(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, const std::string& ax,
+                 const std::string& ay, bool as_json, bool as_csv);
+struct RemoteOptimizeArgs {
+  std::vector<std::string> free;  // adjustables to optimise (--free)
+  std::string request_path;       // more of the request: independents, hold, time_limit ...
+  std::string save_as, notes;
+  double time_limit = 0;  // 0: the request's or the server's default
+};
+int remote_optimize(const ServerArgs& server, const StoredIds& ids, const RemoteOptimizeArgs& args, bool as_json);
+
+// `vehicles`, `setups`, `tracks` with list|show|create|delete: registered on the app, run once parsed.
+class ObjectCommands {
+ public:
+  explicit ObjectCommands(CLI::App& app);
+  ~ObjectCommands();
+  bool parsed() const;
+  int run(const ServerArgs& server);
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
 
 }  // namespace pitlane::cli

@@ -19,6 +19,12 @@ void print_error(const Error& e, bool as_json) {
 }
 
 Result<std::string> read_file(const std::string& path) {
+  if (path == "-") {
+    std::ostringstream s;
+    s << std::cin.rdbuf();
+    if (std::cin.bad()) return fail("cannot_read_file", "cannot read the standard input");
+    return s.str();
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return fail("cannot_read_file", "cannot read '" + path + "'");
   std::ostringstream s;

@@ -1,5 +1,7 @@
 // pitlane: the command-line client. Trims and sweeps in-process on a vehicle file (or the embedded
-// reference bike), printed as tables in engineering units, or as JSON / CSV for scripts.
+// reference bike), printed as tables in engineering units, or as JSON / CSV for scripts; with
+// --server, the same commands on a pitlane-server's stored vehicles, setups and tracks, and the
+// vehicles / setups / tracks commands on its database (remote.cpp).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -26,72 +28,16 @@ Result<Model> load_model(const std::string& vehicle_path, const std::string& set
   return cli::build(v->vehicle, v->overrides);
 }
 
-struct ConditionArgs {
-  std::string speed = "0", ax = "0", ay = "0";
-  double front_brake_share = 0.5, engine_brake_share = 0.0;
-  std::string name;
-};
-
-Result<double> parse_arg(const std::string& text, api::InputKind kind, const char* flag) {
-  auto v = api::parse_with_unit(text, kind);
-  if (!v) return fail("invalid_argument", std::string(flag) + ": " + v.error().message, {{flag, v.error().message}});
-  return v;
-}
-
-void print_condition(const Condition& c) {
-  fmt::print("condition   speed {:.2f} m/s ({:.1f} km/h), ax {:.2f} m/s^2 ({:.3f} g), ay {:.2f} m/s^2 ({:.3f} g)\n", c.speed,
-             c.speed * 3.6, c.ax, c.ax / 9.80665, c.ay, c.ay / 9.80665);
-  fmt::print("            front brake share {:.2f}, engine brake share {:.2f}{}\n", c.front_brake_share,
-             c.engine_brake_share, c.name.empty() ? "" : ", name '" + c.name + "'");
-}
-
-void print_trim_table(const Model& model, const TrimResult& t) {
-  fmt::print("vehicle     {}\n", model.description.name);
-  print_condition(t.condition);
-  if (!t.ok()) {
-    fmt::print("status      {}\n            {}\n", status_code(t.status), t.message);
-    return;
-  }
-  fmt::print("status      ok ({} Newton steps, {} exact Jacobians, scaled residual {:.1e})\n", t.iterations, t.jacobians,
-             t.residual);
-  if (!t.flags.empty()) {
-    std::string f;
-    for (const auto& s : t.flags) f += (f.empty() ? "" : ", ") + s;
-    fmt::print("flags       {}\n", f);
-  }
-  const auto& table = quantity_table();
-  struct Group {
-    const char* title;
-    std::vector<Q> items;
-  };
-  const std::vector<Group> groups = {
-      {"geometry", {Q::wheelbase, Q::caster, Q::normal_trail, Q::trail, Q::squat_angle, Q::transfer_angle,
-                    Q::anti_squat_ratio, Q::cog_height}},
-      {"attitude", {Q::pitch, Q::roll, Q::steer, Q::yaw, Q::pivot_height}},
-      {"suspension", {Q::front_travel, Q::rear_shock_travel, Q::rear_wheel_travel, Q::swingarm_angle,
-                      Q::front_spring_force, Q::rear_spring_force, Q::front_stop_force, Q::rear_stop_force}},
-      {"tyres", {Q::front_load, Q::rear_load, Q::front_longitudinal_force, Q::rear_longitudinal_force,
-                 Q::front_lateral_force, Q::rear_lateral_force, Q::front_camber, Q::rear_camber, Q::front_sideslip,
-                 Q::rear_sideslip, Q::front_slip_ratio, Q::rear_slip_ratio, Q::front_grip_usage, Q::rear_grip_usage}},
-      {"drive and controls", {Q::chain_tension, Q::chain_tension_lower, Q::drive_torque, Q::front_brake_torque,
-                              Q::rear_brake_torque, Q::steering_torque}},
-  };
-  for (const auto& g : groups) {
-    fmt::print("\n{}\n", g.title);
-    for (Q q : g.items) {
-      const auto& info = table[static_cast<int>(q)];
-      const auto du = api::display_unit_for(info.name, info.unit);
-      const std::string label = std::string(info.name) + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
-      fmt::print("  {:<32} {:>10}\n", label, api::format_display(info.name, info.unit, t[q]));
-    }
-  }
-}
-
 std::string csv_escape(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string out = "\"";
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
   return out + "\"";
+}
+
+int usage(const std::string& message) {
+  std::cerr << "pitlane: " << message << "\n";
+  return kExitUsage;
 }
 
 }  // namespace
@@ -100,10 +46,18 @@ int main(int argc, char** argv) {
   CLI::App app{"pitlane: trim of a racing motorcycle from its equilibrium equations"};
   app.set_version_flag("--version", std::string("pitlane ") + PITLANE_VERSION);
   app.require_subcommand(1);
+  app.fallthrough();  // --server and --token may come after the command too
+
+  ServerArgs server;
+  app.add_option("--server", server.url,
+                 "pitlane-server to use, e.g. http://127.0.0.1:8080 (default: $PITLANE_SERVER); trim, sweep and "
+                 "optimize then run there on stored setups");
+  app.add_option("--token", server.token, "bearer token for a server started with --tokens (default: $PITLANE_TOKEN)");
 
   std::string vehicle_path, setup_path;
   ConditionArgs cond;
   bool as_json = false, as_csv = false;
+  StoredIds ids;
 
   auto add_common = [&](CLI::App* sub) {
     sub->add_option("--vehicle", vehicle_path, "vehicle JSON file (default: the embedded reference bike)");
@@ -114,18 +68,28 @@ int main(int argc, char** argv) {
                     "share of rear braking done by the engine through the chain, 0..1")
         ->capture_default_str();
   };
+  auto add_ids = [&](CLI::App* sub, bool track) {
+    sub->add_option("--setup-id", ids.setup_id, "a setup stored on the server (with --server)")->check(CLI::PositiveNumber);
+    sub->add_option("--vehicle-id", ids.vehicle_id, "a vehicle stored on the server, without a setup (with --server)")
+        ->check(CLI::PositiveNumber);
+    if (track)
+      sub->add_option("--track-id", ids.track_id, "a track stored on the server: its conditions (with --server)")
+          ->check(CLI::PositiveNumber);
+  };
 
-  CLI::App* trim = app.add_subcommand("trim", "trim at one condition");
+  CLI::App* trim = app.add_subcommand("trim", "trim at one condition (or, on a server, at a track's conditions)");
   add_common(trim);
-  trim->add_option("--speed", cond.speed, "speed: m/s, or with a unit: 216km/h")->required();
-  trim->add_option("--ax", cond.ax, "longitudinal acceleration: m/s^2, or -0.8g")->required();
-  trim->add_option("--ay", cond.ay, "lateral acceleration, > 0 turning left: m/s^2, or 0.6g")->required();
+  add_ids(trim, true);
+  CLI::Option* speed_opt = trim->add_option("--speed", cond.speed, "speed: m/s, or with a unit: 216km/h");
+  CLI::Option* ax_opt = trim->add_option("--ax", cond.ax, "longitudinal acceleration: m/s^2, or -0.8g");
+  CLI::Option* ay_opt = trim->add_option("--ay", cond.ay, "lateral acceleration, > 0 turning left: m/s^2, or 0.6g");
   trim->add_option("--name", cond.name, "a name for the condition");
   trim->add_flag("--json", as_json, "print the trim as JSON (SI units)");
 
   std::string ax_range, ay_range;
   CLI::App* sweep = app.add_subcommand("sweep", "trims over a grid of ax and ay at one speed");
   add_common(sweep);
+  add_ids(sweep, false);
   sweep->add_option("--speed", cond.speed, "speed: m/s, or with a unit: 216km/h")->required();
   sweep->add_option("--ax", ax_range, "FROM:TO:STEP in m/s^2 (or g suffix on each), or one value")->required();
   sweep->add_option("--ay", ay_range, "FROM:TO:STEP in m/s^2 (or g suffix on each), or one value")->required();
@@ -135,13 +99,26 @@ int main(int argc, char** argv) {
   fmt_group->require_option(0, 1);
 
   std::string request_path, write_path;
+  RemoteOptimizeArgs remote_opt;
   CLI::App* optimize = app.add_subcommand("optimize", "find the setup that reaches target trims (Ipopt)");
-  optimize->add_option("--request", request_path, "optimisation request JSON (see data/cases/)")->required();
+  optimize->add_option("--request", request_path,
+                       "optimisation request JSON (see data/cases/); with --server, the parts of the request the "
+                       "track does not give (independents, hold, time_limit ...)");
+  add_ids(optimize, true);
+  optimize->add_option("--free", remote_opt.free,
+                       "with --server: an adjustable to optimise within its range (repeat for each), e.g. fork.offset_z");
+  optimize->add_option("--save-as", remote_opt.save_as,
+                       "with --server: store the settable result as a new setup of this name (its parent: the base setup)");
+  optimize->add_option("--notes", remote_opt.notes, "with --save-as: the new setup's notes");
+  optimize->add_option("--time-limit", remote_opt.time_limit, "with --server: seconds (the server caps it)")
+      ->check(CLI::PositiveNumber);
   optimize->add_flag("--json", as_json, "print the result as JSON (SI units)");
   CLI::App* calibrate = app.add_subcommand("calibrate", "fit model parameters to measured trims");
   calibrate->add_option("--request", request_path, "calibration request JSON (see data/calibration/)")->required();
   calibrate->add_option("--write", write_path, "write the calibrated vehicle to this file");
   calibrate->add_flag("--json", as_json, "print the result as JSON (SI units)");
+
+  ObjectCommands objects(app);
 
   try {
     app.parse(argc, argv);
@@ -149,8 +126,58 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? kExitOk : kExitUsage;
   }
 
-  if (optimize->parsed() || calibrate->parsed())
-    return run_optimize(request_path, as_json, calibrate->parsed(), write_path);
+  // The server: --server, else $PITLANE_SERVER; the token: --token, else $PITLANE_TOKEN.
+  server.explicit_url = !server.url.empty();
+  if (server.url.empty())
+    if (const char* env = std::getenv("PITLANE_SERVER")) server.url = env;
+  if (server.token.empty())
+    if (const char* env = std::getenv("PITLANE_TOKEN")) server.token = env;
+
+  if (objects.parsed()) {
+    if (server.url.empty()) return usage("this command works on a server's database: give --server URL (or set PITLANE_SERVER)");
+    return objects.run(server);
+  }
+  if (calibrate->parsed()) {
+    if (server.explicit_url) return usage("calibrate runs in-process only; leave out --server");
+    return run_optimize(request_path, as_json, true, write_path);
+  }
+
+  // trim, sweep and optimize run on the server when they name stored objects, or --server is given.
+  CLI::App* command = trim->parsed() ? trim : sweep->parsed() ? sweep : optimize;
+  const bool remote = ids.any() || server.explicit_url;
+  if (remote) {
+    if (server.url.empty())
+      return usage("--setup-id, --vehicle-id and --track-id name objects stored on a server: give --server URL (or set "
+                   "PITLANE_SERVER)");
+    if (!vehicle_path.empty() || !setup_path.empty())
+      return usage("--vehicle and --setup are files for in-process computations; on a server name a stored setup "
+                   "(--setup-id) or vehicle (--vehicle-id)");
+    if (ids.setup_id && ids.vehicle_id)
+      return usage("give --setup-id or --vehicle-id, not both (a stored setup belongs to its vehicle)");
+    if (!ids.setup_id && !ids.vehicle_id)
+      return usage(command->get_name() + " on a server needs --setup-id N or --vehicle-id N (`pitlane setups list` lists them)");
+    if (trim->parsed()) {
+      const bool has_condition = speed_opt->count() || ax_opt->count() || ay_opt->count();
+      if (has_condition && ids.track_id)
+        return usage("give either --track-id or --speed, --ax and --ay, not both");
+      if (!ids.track_id && !(speed_opt->count() && ax_opt->count() && ay_opt->count()))
+        return usage("trim needs --speed, --ax and --ay, or --track-id N for a track's conditions");
+      return remote_trim(server, ids, cond, has_condition, as_json);
+    }
+    if (sweep->parsed()) return remote_sweep(server, ids, cond, ax_range, ay_range, as_json, as_csv);
+    if (!ids.track_id) return usage("optimize on a server needs --track-id N: the track's conditions and targets");
+    remote_opt.request_path = request_path;
+    return remote_optimize(server, ids, remote_opt, as_json);
+  }
+  if (!remote_opt.free.empty() || !remote_opt.save_as.empty() || !remote_opt.notes.empty() || remote_opt.time_limit > 0)
+    return usage("--free, --save-as, --notes and --time-limit are for an optimisation on a server (--server URL)");
+
+  if (optimize->parsed()) {
+    if (request_path.empty()) return usage("optimize needs --request FILE (or, on a server, --track-id and --setup-id)");
+    return run_optimize(request_path, as_json, false, write_path);
+  }
+  if (trim->parsed() && !(speed_opt->count() && ax_opt->count() && ay_opt->count()))
+    return usage("trim needs --speed, --ax and --ay");
 
   auto model = load_model(vehicle_path, setup_path);
   if (!model) {
@@ -158,69 +185,34 @@ int main(int argc, char** argv) {
     return kExitRefused;
   }
 
-  auto speed = parse_arg(cond.speed, api::InputKind::speed, "--speed");
-  if (!speed) {
-    print_error(speed.error(), as_json);
+  auto base = condition_from_args(cond, trim->parsed());
+  if (!base) {
+    print_error(base.error(), as_json);
     return kExitUsage;
   }
-  Condition base;
-  base.name = cond.name;
-  base.speed = *speed;
-  base.front_brake_share = cond.front_brake_share;
-  base.engine_brake_share = cond.engine_brake_share;
 
   if (trim->parsed()) {
-    auto ax = parse_arg(cond.ax, api::InputKind::acceleration, "--ax");
-    auto ay = parse_arg(cond.ay, api::InputKind::acceleration, "--ay");
-    if (!ax || !ay) {
-      print_error(!ax ? ax.error() : ay.error(), as_json);
-      return kExitUsage;
-    }
-    base.ax = *ax;
-    base.ay = *ay;
-    const TrimResult t = solve_trim(*model, base);
-    if (as_json) std::cout << api::trim_to_json(t).dump(2) << "\n";
-    else print_trim_table(*model, t);
+    const TrimResult t = solve_trim(*model, *base);
+    const json out = api::trim_to_json(t);
+    if (as_json) std::cout << out.dump(2) << "\n";
+    else print_trim_table(model->description.name, out);
     return t.ok() ? kExitOk : kExitRefused;
   }
 
   // sweep
-  auto parse_range = [&](const std::string& text, const char* flag) -> Result<SweepAxis> {
-    std::vector<std::string> parts;
-    std::stringstream ss(text);
-    for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
-    if (parts.size() != 1 && parts.size() != 3)
-      return fail("invalid_argument", std::string(flag) + " takes FROM:TO:STEP or one value, not '" + text + "'");
-    std::vector<double> v;
-    for (const auto& p : parts) {
-      auto x = parse_arg(p, api::InputKind::acceleration, flag);
-      if (!x) return std::unexpected(x.error());
-      v.push_back(*x);
-    }
-    if (v.size() == 1) return SweepAxis{v[0], v[0], 0.0};
-    if (v[2] == 0.0 && v[0] != v[1]) return fail("invalid_argument", std::string(flag) + ": the step must not be zero");
-    const double n = v[2] == 0.0 ? 0.0 : std::floor((v[1] - v[0]) / v[2] + 1e-9);
-    if (n < 0) return fail("invalid_argument", std::string(flag) + ": the step goes away from TO");
-    if (n > 1000) return fail("invalid_argument", std::string(flag) + ": more than 1001 values; use a larger step");
-    return SweepAxis{v[0], v[1], v[2]};
-  };
   auto ax = parse_range(ax_range, "--ax");
   auto ay = parse_range(ay_range, "--ay");
   if (!ax || !ay) {
     print_error(!ax ? ax.error() : ay.error(), as_json);
     return kExitUsage;
   }
-  if (auto issues = validate_condition(base); !issues.empty()) {
+  if (auto issues = validate_condition(*base); !issues.empty()) {
     print_error(Error{"invalid_condition", "invalid condition", issues}, as_json);
     return kExitUsage;
   }
-  const std::vector<TrimResult> rows = solve_sweep(*model, base, *ax, *ay);
+  const std::vector<TrimResult> rows = solve_sweep(*model, *base, *ax, *ay);
   const auto& table = quantity_table();
-  if (as_json) {
-    json trims = json::array();
-    for (const auto& r : rows) trims.push_back(api::trim_to_json(r));
-    std::cout << json{{"trims", trims}}.dump(2) << "\n";
-  } else if (as_csv) {
+  if (as_csv) {
     std::string out = "speed,ax,ay,status,iterations";
     for (const auto& q : table) out += "," + std::string(q.name);
     out += ",message\n";
@@ -231,25 +223,11 @@ int main(int argc, char** argv) {
       out += "," + csv_escape(r.message) + "\n";
     }
     std::fwrite(out.data(), 1, out.size(), stdout);
-  } else {
-    const std::vector<Q> cols = {Q::front_travel, Q::rear_shock_travel, Q::wheelbase, Q::normal_trail, Q::caster,
-                                 Q::squat_angle, Q::roll, Q::front_load, Q::rear_load};
-    fmt::print("vehicle {}, speed {:.2f} m/s ({:.1f} km/h)\n\n", model->description.name, base.speed, base.speed * 3.6);
-    std::string head = fmt::format("{:>9} {:>9} {:<15}", "ax[m/s2]", "ay[m/s2]", "status");
-    for (Q q : cols) {
-      const auto& info = table[static_cast<int>(q)];
-      const auto du = api::display_unit_for(info.name, info.unit);
-      head += fmt::format(" {:>22}", std::string(info.name) + "[" + std::string(du.symbol) + "]");
-    }
-    fmt::print("{}\n", head);
-    for (const auto& r : rows) {
-      std::string line = fmt::format("{:>9.2f} {:>9.2f} {:<15}", r.condition.ax, r.condition.ay, status_code(r.status));
-      for (Q q : cols) {
-        const auto& info = table[static_cast<int>(q)];
-        line += fmt::format(" {:>22}", r.ok() ? api::format_display(info.name, info.unit, r[q]) : "-");
-      }
-      fmt::print("{}\n", line);
-    }
+    return kExitOk;
   }
+  json trims = json::array();
+  for (const auto& r : rows) trims.push_back(api::trim_to_json(r));
+  if (as_json) std::cout << json{{"trims", trims}}.dump(2) << "\n";
+  else print_sweep_table(model->description.name, base->speed, trims);
   return kExitOk;
 }

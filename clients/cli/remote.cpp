@@ -1,0 +1,728 @@
+// The pitlane CLI against a pitlane-server (--server URL [--token T]): vehicles, setups and tracks
+// (list, show, create, delete), and trim, sweep and optimize on stored setups, over HTTP/JSON
+// (cpp-httplib). The replies are the api codecs' JSON, printed by the same tables as in-process
+// results. Exit codes: 0 ok, 1 usage, 2 refused by the server (its problem printed), 3 the server
+// cannot be reached.
+#include <httplib.h>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <expected>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <optional>
+
+#include "cli.hpp"
+#include "pitlane/api/codec.hpp"
+#include "pitlane/api/units.hpp"
+
+namespace pitlane::cli {
+
+namespace {
+
+// ---- HTTP -------------------------------------------------------------------------------------
+
+struct Endpoint {
+  std::string origin;  // scheme://host[:port]
+  std::string root;    // the API's path: /api/v1, or under a proxy's prefix
+};
+
+// "http://host:8080", "http://host:8080/", "http://host:8080/api/v1", "https://proxy/pit/api/v1".
+Result<Endpoint> parse_url(const std::string& url) {
+  const auto scheme_end = url.find("://");
+  const std::string scheme = scheme_end == std::string::npos ? "" : url.substr(0, scheme_end);
+  if (scheme != "http" && scheme != "https")
+    return fail("invalid_argument", "--server takes a URL such as http://127.0.0.1:8080, not '" + url + "'");
+  const auto path_start = url.find('/', scheme_end + 3);
+  Endpoint e;
+  e.origin = url.substr(0, path_start);
+  if (e.origin.size() == scheme_end + 3)
+    return fail("invalid_argument", "--server '" + url + "' names no host (e.g. http://127.0.0.1:8080)");
+  std::string path = path_start == std::string::npos ? "" : url.substr(path_start);
+  while (!path.empty() && path.back() == '/') path.pop_back();
+  e.root = path.ends_with("/api/v1") ? path : path + "/api/v1";
+  return e;
+}
+
+struct Http {
+  int status = 0;
+  std::string body, content_type;
+};
+
+std::string reason(httplib::Error e) {
+  switch (e) {
+    case httplib::Error::Connection: return "nothing answers there (connection refused, unknown host or no route)";
+    case httplib::Error::ConnectionTimeout: return "the connection timed out";
+    case httplib::Error::Read: return "the reply did not come (the connection broke or timed out)";
+    case httplib::Error::Write: return "the request could not be sent (the connection broke)";
+    case httplib::Error::SSLConnection:
+    case httplib::Error::SSLServerVerification: return "the TLS connection failed";
+    default: return httplib::to_string(e);
+  }
+}
+
+// One server and how to report its refusals. Each call returns the reply, or the exit code once
+// the failure is printed.
+class Remote {
+ public:
+  Remote(const ServerArgs& server, bool as_json) : server_(server), as_json_(as_json) {}
+
+  // 0, or kExitUsage for a URL that is not one.
+  int open() {
+    auto e = parse_url(server_.url);
+    if (!e) {
+      std::cerr << "pitlane: " << e.error().message << "\n";
+      return kExitUsage;
+    }
+    endpoint_ = *e;
+    http_ = std::make_unique<httplib::Client>(endpoint_.origin);
+    if (!http_->is_valid()) {
+      std::cerr << "pitlane: --server '" << server_.url << "' is not a URL this client can use\n";
+      return kExitUsage;
+    }
+    http_->set_connection_timeout(5, 0);
+    http_->set_read_timeout(120, 0);  // an optimisation waits its turn behind others on the server
+    http_->set_write_timeout(10, 0);
+    http_->set_keep_alive(true);
+    if (!server_.token.empty()) http_->set_bearer_token_auth(server_.token);
+    return kExitOk;
+  }
+
+  std::string url(const std::string& path = "") const { return endpoint_.origin + endpoint_.root + path; }
+  bool as_json() const { return as_json_; }
+
+  // Any HTTP answer, or kExitUnreachable. `stream` receives a 2xx body as it arrives.
+  std::expected<Http, int> exchange(const std::string& method, const std::string& path, const std::string& body = "",
+                                    const std::string& accept = "application/json",
+                                    const std::function<void(const char*, std::size_t)>& stream = {}) {
+    httplib::Request req;
+    req.method = method;
+    req.path = endpoint_.root + path;
+    req.set_header("Accept", accept);
+    if (!body.empty()) {
+      req.body = body;
+      req.set_header("Content-Type", "application/json");
+    }
+    Http out;
+    req.response_handler = [&](const httplib::Response& r) {
+      out.status = r.status;
+      out.content_type = r.get_header_value("Content-Type");
+      return true;
+    };
+    req.content_receiver = [&](const char* data, std::size_t n, std::uint64_t, std::uint64_t) {
+      if (stream && out.status / 100 == 2) stream(data, n);
+      else out.body.append(data, n);
+      return true;
+    };
+    auto res = http_->send(req);
+    if (!res) {
+      std::cerr << "pitlane: cannot reach the server at " << url() << ": " << reason(res.error()) << "\n";
+      return std::unexpected(kExitUnreachable);
+    }
+    return out;
+  }
+
+  // Prints a refused request: the problem's title, detail and each error's pointer and message
+  // (in --json mode the problem document itself, on stdout). Returns kExitRefused.
+  int refused(const Http& r, const std::string& method, const std::string& path) const {
+    auto doc = api::parse_json(r.body);
+    const bool problem = doc && doc->is_object() && doc->contains("status") && doc->contains("detail");
+    if (as_json_ && problem) {
+      std::cout << doc->dump(2) << "\n";
+      return kExitRefused;
+    }
+    if (!problem) {
+      std::string text = r.body.substr(0, 300);
+      while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+      std::cerr << "pitlane: the server answered HTTP " << r.status << " to " << method << " " << url(path)
+                << (text.empty() ? "" : ": " + text) << "\n";
+      return kExitRefused;
+    }
+    std::cerr << "pitlane: " << doc->value("title", "HTTP " + std::to_string(r.status)) << ": "
+              << doc->value("detail", std::string()) << "\n";
+    if (doc->contains("errors") && (*doc)["errors"].is_array())
+      for (const auto& e : (*doc)["errors"]) {
+        const std::string pointer = e.value("pointer", std::string()), message = e.value("message", std::string());
+        const std::string detail = doc->value("detail", std::string());
+        if (detail.find(pointer.empty() ? message : pointer + ": " + message) != std::string::npos) continue;  // said already
+        std::cerr << "  " << (pointer.empty() ? "" : pointer + ": ") << message << "\n";
+      }
+    return kExitRefused;
+  }
+
+  // A 2xx JSON reply, parsed; anything else printed and turned into its exit code.
+  std::expected<json, int> call(const std::string& method, const std::string& path, const std::string& body = "") {
+    auto r = exchange(method, path, body);
+    if (!r) return std::unexpected(r.error());
+    if (r->status / 100 != 2) return std::unexpected(refused(*r, method, path));
+    auto doc = api::parse_json(r->body);
+    if (!doc) {
+      std::cerr << "pitlane: the reply of " << method << " " << url(path) << " is not JSON: " << doc.error().message << "\n";
+      return std::unexpected(kExitRefused);
+    }
+    return std::move(*doc);
+  }
+  std::expected<json, int> get(const std::string& path) { return call("GET", path); }
+  std::expected<json, int> post(const std::string& path, const json& body) { return call("POST", path, body.dump()); }
+
+ private:
+  ServerArgs server_;
+  bool as_json_;
+  Endpoint endpoint_;
+  std::unique_ptr<httplib::Client> http_;
+};
+
+// ---- small helpers ----------------------------------------------------------------------------
+
+std::string id_text(const json& j) { return j.is_number_integer() ? std::to_string(j.get<std::int64_t>()) : "-"; }
+std::string str(const json& j, const char* key) {
+  auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+std::string csv_cell(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+// A table of text cells: padded columns for people, or CSV.
+void print_rows(const std::vector<std::string>& head, const std::vector<std::vector<std::string>>& rows, bool csv) {
+  std::vector<std::size_t> width(head.size());
+  for (std::size_t i = 0; i < head.size(); ++i) width[i] = head[i].size();
+  for (const auto& row : rows)
+    for (std::size_t i = 0; i < row.size() && i < width.size(); ++i) width[i] = std::max(width[i], row[i].size());
+  auto line = [&](const std::vector<std::string>& row) {
+    std::string out;
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      // Piecewise appends: GCC 12 warns falsely (-Wrestrict) on "  " + std::string.
+      if (i) out += csv ? "," : "  ";
+      if (csv) out += csv_cell(row[i]);
+      else out += i + 1 < row.size() && i < width.size() ? fmt::format("{:<{}}", row[i], width[i]) : row[i];
+    }
+    fmt::print("{}\n", out);
+  };
+  line(head);
+  for (const auto& row : rows) line(row);
+}
+
+// "2026-12-12T16:46:25.004Z" -> "2026-12-12 16:46"
+std::string when(const json& j) {
+  std::string s = j.is_string() ? j.get<std::string>() : "";
+  if (s.size() >= 16 && s[10] == 'T') return s.substr(0, 10) + " " + s.substr(11, 5);
+  return s;
+}
+
+// A stored vehicle's description (for units and names); nullopt if it does not read.
+std::optional<VehicleDescription> describe(const json& vehicle_reply) {
+  if (!vehicle_reply.contains("vehicle")) return std::nullopt;
+  auto v = api::vehicle_from_json(vehicle_reply["vehicle"]);
+  if (!v) return std::nullopt;
+  return *v;
+}
+
+Unit unit_of(VehicleDescription& v, const std::string& path) {
+  for (const auto& p : list_parameters(v))
+    if (p.path == path) return p.unit;
+  return Unit::none;
+}
+
+std::string with_unit(const std::string& name, Unit si, bool quantity) {
+  const auto du = quantity ? api::display_unit_for(name, si) : api::display_unit(si);
+  return name + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
+}
+
+std::string display(const std::string& name, Unit si, const json& v) {
+  return v.is_number() ? api::format_display(name, si, v.get<double>()) : v.dump();
+}
+
+Unit quantity_unit(const std::string& name) {
+  const auto q = quantity_by_name(name);
+  return q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
+}
+
+// The name of the vehicle a trim ran on, for the table's first line.
+std::string vehicle_name(Remote& remote, std::int64_t vehicle_id) {
+  auto v = remote.get("/vehicles/" + std::to_string(vehicle_id));
+  if (!v) return "vehicle " + std::to_string(vehicle_id);
+  return str(*v, "name") + " (vehicle " + std::to_string(vehicle_id) + ")";
+}
+
+std::expected<std::int64_t, int> vehicle_of(Remote& remote, const StoredIds& ids) {
+  if (ids.vehicle_id) return ids.vehicle_id;
+  auto s = remote.get("/setups/" + std::to_string(ids.setup_id));
+  if (!s) return std::unexpected(s.error());
+  return (*s)["vehicle_id"].get<std::int64_t>();
+}
+
+void add_ids(json& body, const StoredIds& ids) {
+  if (ids.setup_id) body["setup_id"] = ids.setup_id;
+  else body["vehicle_id"] = ids.vehicle_id;
+}
+
+std::string on_what(const StoredIds& ids) {
+  return ids.setup_id ? "setup " + std::to_string(ids.setup_id) : "vehicle " + std::to_string(ids.vehicle_id) + " (no setup)";
+}
+
+}  // namespace
+
+// ---- trim, sweep, optimize --------------------------------------------------------------------
+
+int remote_trim(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, bool has_condition,
+                bool as_json) {
+  json body = json::object();
+  add_ids(body, ids);
+  if (has_condition) {
+    auto c = condition_from_args(cond, true);
+    if (!c) {
+      print_error(c.error(), false);
+      return kExitUsage;
+    }
+    body["conditions"] = json::array({api::condition_to_json(*c)});
+  } else {
+    body["track_id"] = ids.track_id;
+  }
+  Remote remote(server, as_json);
+  if (int e = remote.open()) return e;
+  auto r = remote.exchange("POST", "/trim", body.dump());
+  if (!r) return r.error();
+  auto doc = api::parse_json(r->body);
+  // No equilibrium at a condition: the problem carries every trim, each with its status.
+  const bool no_equilibrium = r->status == 422 && doc && doc->value("code", "") == "no_equilibrium" && doc->contains("trims");
+  if (r->status != 200 && !no_equilibrium) return remote.refused(*r, "POST", "/trim");
+  if (!doc) return remote.refused(*r, "POST", "/trim");
+  if (as_json) {
+    std::cout << doc->dump(2) << "\n";
+    return no_equilibrium ? kExitRefused : kExitOk;
+  }
+  auto vid = vehicle_of(remote, ids);
+  const std::string name = vid ? vehicle_name(remote, *vid) : on_what(ids);
+  const json& trims = (*doc)["trims"];
+  for (std::size_t i = 0; i < trims.size(); ++i) {
+    if (i) fmt::print("\n\n");
+    print_trim_table(name, trims[i]);
+  }
+  std::fflush(stdout);
+  if (no_equilibrium) return remote.refused(*r, "POST", "/trim");
+  fmt::print("\n{} on the server, run {}\n", on_what(ids), id_text((*doc)["run_id"]));
+  return kExitOk;
+}
+
+int remote_sweep(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, const std::string& ax_text,
+                 const std::string& ay_text, bool as_json, bool as_csv) {
+  auto base = condition_from_args(cond, false);
+  auto ax = parse_range(ax_text, "--ax");
+  auto ay = parse_range(ay_text, "--ay");
+  for (const auto* e : {base ? nullptr : &base.error(), ax ? nullptr : &ax.error(), ay ? nullptr : &ay.error()})
+    if (e) {
+      print_error(*e, false);
+      return kExitUsage;
+    }
+  auto axis = [](const SweepAxis& a) -> json {
+    if (a.from == a.to && a.step == 0.0) return a.from;
+    return {{"from", a.from}, {"to", a.to}, {"step", a.step}};
+  };
+  json body = {{"speed", base->speed}, {"ax", axis(*ax)}, {"ay", axis(*ay)}, {"front_brake_share", base->front_brake_share},
+               {"engine_brake_share", base->engine_brake_share}};
+  add_ids(body, ids);
+  Remote remote(server, as_json);
+  if (int e = remote.open()) return e;
+  if (as_csv) {
+    // The server's CSV, written out as it arrives.
+    auto r = remote.exchange("POST", "/sweep", body.dump(), "text/csv",
+                             [](const char* data, std::size_t n) { std::fwrite(data, 1, n, stdout); });
+    if (!r) return r.error();
+    if (r->status / 100 != 2) return remote.refused(*r, "POST", "/sweep");
+    return kExitOk;
+  }
+  auto doc = remote.post("/sweep", body);
+  if (!doc) return doc.error();
+  if (as_json) {
+    std::cout << doc->dump(2) << "\n";
+    return kExitOk;
+  }
+  auto vid = vehicle_of(remote, ids);
+  print_sweep_table(vid ? vehicle_name(remote, *vid) : on_what(ids), base->speed, (*doc)["trims"]);
+  fmt::print("\n{} on the server, run {}\n", on_what(ids), id_text((*doc)["run_id"]));
+  return kExitOk;
+}
+
+int remote_optimize(const ServerArgs& server, const StoredIds& ids, const RemoteOptimizeArgs& args, bool as_json) {
+  json body = json::object();
+  if (!args.request_path.empty()) {
+    auto text = read_file(args.request_path);
+    if (!text) {
+      print_error(text.error(), false);
+      return kExitUsage;
+    }
+    auto doc = api::parse_json(*text);
+    if (!doc || !doc->is_object()) {
+      std::cerr << "pitlane: '" << args.request_path << "': "
+                << (doc ? std::string("an optimisation request must be a JSON object") : doc.error().message) << "\n";
+      return kExitUsage;
+    }
+    body = *doc;
+  }
+  Remote remote(server, as_json);
+  if (int e = remote.open()) return e;
+  auto vid = vehicle_of(remote, ids);
+  if (!vid) return vid.error();
+  if (!args.free.empty()) {
+    // Each --free adjustable within the range (and on the steps or values) the vehicle gives it.
+    auto adj = remote.get("/vehicles/" + std::to_string(*vid) + "/adjustables");
+    if (!adj) return adj.error();
+    std::map<std::string, json> by_path;
+    std::string known;
+    for (const auto& a : (*adj)["adjustables"]) {
+      by_path[str(a, "path")] = a;
+      known += (known.empty() ? "" : ", ") + str(a, "path");
+    }
+    if (!body.contains("independents")) body["independents"] = json::array();
+    for (const auto& path : args.free) {
+      auto it = by_path.find(path);
+      if (it == by_path.end()) {
+        std::cerr << "pitlane: --free " << path << " is not an adjustable of vehicle " << *vid << " (it has: " << known << ")\n";
+        return kExitUsage;
+      }
+      json ind = {{"path", path}, {"min", it->second["min"]}, {"max", it->second["max"]}};
+      if (it->second.contains("step")) ind["step"] = it->second["step"];
+      if (it->second.contains("values")) ind["values"] = it->second["values"];
+      body["independents"].push_back(ind);
+    }
+  }
+  if (!body.contains("independents")) {
+    std::cerr << "pitlane: optimize needs what it may change: --free PATH for each adjustable (`pitlane vehicles show "
+              << *vid << "` lists them), or --request FILE with \"independents\"\n";
+    return kExitUsage;
+  }
+  add_ids(body, ids);
+  if (args.time_limit > 0) body["time_limit"] = args.time_limit;
+  if (!args.save_as.empty()) {
+    body["save_as"] = {{"name", args.save_as}};
+    if (!args.notes.empty()) body["save_as"]["notes"] = args.notes;
+  }
+  const std::string path = "/tracks/" + std::to_string(ids.track_id) + "/optimize";
+  auto doc = remote.post(path, body);
+  if (!doc) return doc.error();
+  const std::string status = str(*doc, "status");
+  const int code = status == "trim_failed" || status == "constraints_infeasible" ? kExitRefused : kExitOk;
+  if (as_json) {
+    std::cout << doc->dump(2) << "\n";
+    return code;
+  }
+  // The base vehicle (the stored one with the setup's values) gives units and workshop terms.
+  auto vehicle = remote.get("/vehicles/" + std::to_string(*vid));
+  if (!vehicle) return vehicle.error();
+  auto base = describe(*vehicle);
+  if (!base) {
+    std::cerr << "pitlane: vehicle " << *vid << " as the server stores it does not read here\n";
+    return kExitRefused;
+  }
+  if (ids.setup_id) {
+    auto setup = remote.get("/setups/" + std::to_string(ids.setup_id));
+    if (!setup) return setup.error();
+    auto values = api::setup_from_json((*setup)["values"]);
+    if (values) {
+      auto applied = api::apply_setup_json(*base, *values, "/values");
+      if (applied) *base = *applied;
+    }
+  }
+  fmt::print("{} on track {}, {}\n\n", on_what(ids), ids.track_id, str(*vehicle, "name"));
+  print_optimize_table(*base, *doc);
+  if (doc->contains("saved_setup_id"))
+    fmt::print("\nsaved as setup {} '{}' (version {}, parent {})\n", id_text((*doc)["saved_setup_id"]), args.save_as,
+               id_text((*doc)["saved_setup_version"]), ids.setup_id ? std::to_string(ids.setup_id) : "none");
+  fmt::print("run {}\n", id_text((*doc)["run_id"]));
+  return code;
+}
+
+// ---- vehicles, setups, tracks -----------------------------------------------------------------
+
+struct ObjectCommands::State {
+  enum class Kind { vehicles, setups, tracks };
+  struct Group {
+    Kind kind;
+    CLI::App *app, *list, *show, *create, *del;
+  };
+  std::vector<Group> groups;
+  bool as_json = false, as_csv = false;
+  std::vector<std::int64_t> ids;
+  std::int64_t vehicle_id = 0, parent_id = 0;
+  std::string file, name, notes;
+  std::vector<std::string> sets;
+};
+
+ObjectCommands::ObjectCommands(CLI::App& app) : s_(std::make_unique<State>()) {
+  using Kind = State::Kind;
+  auto& s = *s_;
+  for (Kind kind : {Kind::vehicles, Kind::setups, Kind::tracks}) {
+    const std::string noun = kind == Kind::vehicles ? "vehicle" : kind == Kind::setups ? "setup" : "track";
+    CLI::App* g = app.add_subcommand(noun + "s", "the " + noun + "s stored on the server (--server URL)");
+    g->require_subcommand(1);
+    State::Group group{kind, g, nullptr, nullptr, nullptr, nullptr};
+
+    group.list = g->add_subcommand("list", "a table of the stored " + noun + "s");
+    auto* format = group.list->add_option_group("format");
+    format->add_flag("--json", s.as_json, "the server's JSON document");
+    format->add_flag("--csv", s.as_csv, "CSV, a row per " + noun);
+    format->require_option(0, 1);
+    if (kind == Kind::setups)
+      group.list->add_option("--vehicle-id", s.vehicle_id, "only the setups of this vehicle")->check(CLI::PositiveNumber);
+
+    group.show = g->add_subcommand("show", "one " + noun + ", in engineering units");
+    group.show->add_option("id", s.ids, "the " + noun + "'s id")->required()->expected(1)->check(CLI::PositiveNumber);
+    group.show->add_flag("--json", s.as_json, "the server's JSON document (SI units)");
+
+    group.create = g->add_subcommand("create", "store a new " + noun);
+    if (kind == Kind::setups) {
+      group.create->add_option("--vehicle-id", s.vehicle_id, "the vehicle the setup is for")->check(CLI::PositiveNumber);
+      group.create->add_option("--file", s.file, "setup JSON ({\"name\", \"values\": {path: value}, ...}), - for stdin");
+      group.create->add_option("--set", s.sets, "PATH=VALUE in SI units, e.g. fork.spring.preload=435 (repeat for each)");
+      group.create->add_option("--name", s.name, "the setup's name");
+      group.create->add_option("--notes", s.notes, "notes");
+      group.create->add_option("--parent", s.parent_id, "the setup it derives from")->check(CLI::PositiveNumber);
+    } else {
+      group.create->add_option("--file", s.file, noun + " JSON file, - for stdin")->required();
+    }
+    group.create->add_flag("--json", s.as_json, "print the stored " + noun + " as the server's JSON");
+
+    group.del = g->add_subcommand("delete", "delete " + noun + "s by id");
+    group.del->add_option("ids", s.ids, "the ids")->required()->check(CLI::PositiveNumber);
+    group.del->add_flag("--json", s.as_json, "print the server's replies as JSON");
+    s.groups.push_back(group);
+  }
+}
+
+ObjectCommands::~ObjectCommands() = default;
+
+bool ObjectCommands::parsed() const {
+  for (const auto& g : s_->groups)
+    if (g.app->parsed()) return true;
+  return false;
+}
+
+int ObjectCommands::run(const ServerArgs& server) {
+  using Kind = State::Kind;
+  auto& s = *s_;
+  const State::Group* g = nullptr;
+  for (const auto& x : s.groups)
+    if (x.app->parsed()) g = &x;
+  const Kind kind = g->kind;
+  const std::string plural = g->app->get_name(), noun = plural.substr(0, plural.size() - 1);
+  Remote remote(server, s.as_json);
+  if (int e = remote.open()) return e;
+
+  // ---- list
+  if (g->list->parsed()) {
+    json items = json::array();
+    if (kind == Kind::setups) {
+      std::vector<std::int64_t> vehicles;
+      if (s.vehicle_id) {
+        vehicles.push_back(s.vehicle_id);
+      } else {
+        auto vs = remote.get("/vehicles");
+        if (!vs) return vs.error();
+        for (const auto& v : (*vs)["vehicles"]) vehicles.push_back(v["id"].get<std::int64_t>());
+      }
+      for (auto vid : vehicles) {
+        auto r = remote.get("/vehicles/" + std::to_string(vid) + "/setups");
+        if (!r) return r.error();
+        for (const auto& x : (*r)["setups"]) items.push_back(x);
+      }
+    } else {
+      auto r = remote.get("/" + plural);
+      if (!r) return r.error();
+      items = (*r)[plural];
+    }
+    if (s.as_json) {
+      std::cout << json{{plural, items}}.dump(2) << "\n";
+      return kExitOk;
+    }
+    std::vector<std::string> head;
+    std::vector<std::vector<std::string>> rows;
+    if (kind == Kind::vehicles) {
+      head = {"id", "name", "version", "updated"};
+      for (const auto& v : items) rows.push_back({id_text(v["id"]), str(v, "name"), id_text(v["version"]), when(v["updated_at"])});
+    } else if (kind == Kind::setups) {
+      head = {"id", "vehicle", "parent", "name", "version", "author", "updated"};
+      for (const auto& v : items)
+        rows.push_back({id_text(v["id"]), id_text(v["vehicle_id"]), id_text(v["parent_id"]), str(v, "name"),
+                        id_text(v["version"]), str(v, "author"), when(v["updated_at"])});
+    } else {
+      head = {"id", "name", "conditions", "targets", "version", "updated"};
+      for (const auto& v : items)
+        rows.push_back({id_text(v["id"]), str(v, "name"), std::to_string(v.value("conditions", json::array()).size()),
+                        std::to_string(v.value("targets", json::array()).size()), id_text(v["version"]),
+                        when(v["updated_at"])});
+    }
+    print_rows(head, rows, s.as_csv);
+    return kExitOk;
+  }
+
+  // ---- delete
+  if (g->del->parsed()) {
+    for (auto id : s.ids) {
+      auto r = remote.call("DELETE", "/" + plural + "/" + std::to_string(id));
+      if (!r) return r.error();
+      if (s.as_json) std::cout << r->dump() << "\n";
+      else fmt::print("deleted {} {}\n", noun, id);
+    }
+    return kExitOk;
+  }
+
+  // ---- create
+  if (g->create->parsed()) {
+    std::string body;
+    std::string path = "/" + plural;
+    if (kind == Kind::setups) {
+      json doc = json::object();
+      if (!s.file.empty()) {
+        auto text = read_file(s.file);
+        if (!text) {
+          print_error(text.error(), false);
+          return kExitUsage;
+        }
+        auto parsed = api::parse_json(*text);
+        if (!parsed || !parsed->is_object()) {
+          std::cerr << "pitlane: '" << s.file << "': "
+                    << (parsed ? std::string("a setup must be a JSON object") : parsed.error().message) << "\n";
+          return kExitUsage;
+        }
+        doc = *parsed;
+        // A plain {path: number} file, as the in-process --setup takes, is the values.
+        if (!doc.contains("values") && !doc.contains("name")) doc = json{{"values", doc}};
+      }
+      if (!doc.contains("values")) doc["values"] = json::object();
+      for (const auto& set : s.sets) {
+        const auto eq = set.find('=');
+        if (eq == std::string::npos || eq == 0) {
+          std::cerr << "pitlane: --set takes PATH=VALUE (e.g. fork.spring.preload=435), not '" << set << "'\n";
+          return kExitUsage;
+        }
+        auto v = parse_arg(set.substr(eq + 1), api::InputKind::plain, "--set");
+        if (!v) {
+          std::cerr << "pitlane: --set " << set << ": the value must be a number in SI units (N, m, N/m ...)\n";
+          return kExitUsage;
+        }
+        if (doc["values"].is_object()) doc["values"][set.substr(0, eq)] = *v;
+      }
+      if (!s.name.empty()) doc["name"] = s.name;
+      if (!s.notes.empty()) doc["notes"] = s.notes;
+      if (s.parent_id) doc["parent_id"] = s.parent_id;
+      std::int64_t vid = s.vehicle_id;
+      if (!vid && doc.contains("vehicle_id") && doc["vehicle_id"].is_number_integer()) vid = doc["vehicle_id"].get<std::int64_t>();
+      if (!vid) {
+        std::cerr << "pitlane: setups create needs --vehicle-id N (`pitlane vehicles list` lists them)\n";
+        return kExitUsage;
+      }
+      if (s.file.empty() && s.sets.empty()) {
+        std::cerr << "pitlane: setups create needs --file F or --set PATH=VALUE (an empty setup: --file with {\"values\": {}})\n";
+        return kExitUsage;
+      }
+      path = "/vehicles/" + std::to_string(vid) + "/setups";
+      body = doc.dump();
+    } else {
+      auto text = read_file(s.file);
+      if (!text) {
+        print_error(text.error(), false);
+        return kExitUsage;
+      }
+      body = *text;  // the server checks it and says what is wrong, with pointers
+    }
+    auto r = remote.call("POST", path, body);
+    if (!r) return r.error();
+    if (s.as_json) std::cout << r->dump(2) << "\n";
+    else fmt::print("stored {} {} '{}' (version {})\n", noun, id_text((*r)["id"]), str(*r, "name"), id_text((*r)["version"]));
+    return kExitOk;
+  }
+
+  // ---- show
+  const std::int64_t id = s.ids.at(0);
+  auto r = remote.get("/" + plural + "/" + std::to_string(id));
+  if (!r) return r.error();
+  if (s.as_json) {
+    std::cout << r->dump(2) << "\n";
+    return kExitOk;
+  }
+  const json& x = *r;
+  fmt::print("{:<12}{}\n{:<12}{}\n{:<12}{}\n", noun, id_text(x["id"]), "name", str(x, "name"), "version", id_text(x["version"]));
+  fmt::print("{:<12}{}\n{:<12}{}\n", "created", when(x["created_at"]), "updated", when(x["updated_at"]));
+  if (kind == Kind::vehicles) {
+    auto d = describe(x);
+    if (!d) return kExitOk;
+    double mass = 0;
+    for (const auto& p : list_parameters(*d))
+      if (p.path.ends_with(".mass"))
+        if (auto m = get_parameter(*d, p.path)) mass += *m;
+    if (mass > 0) fmt::print("{:<12}{:.1f} kg with the rider\n", "mass", mass);
+    fmt::print("\nadjustables (what the pit lane may change)\n");
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& a : d->adjustables) {
+      const Unit u = unit_of(*d, a.path);
+      auto v = get_parameter(*d, a.path);
+      std::string range = api::format_display(a.path, u, a.min) + " .. " + api::format_display(a.path, u, a.max);
+      if (a.step > 0) range += " step " + api::format_display(a.path, u, a.step);
+      if (!a.values.empty()) range = std::to_string(a.values.size()) + " values, " + range;
+      rows.push_back({"  " + with_unit(a.path, u, false), v ? api::format_display(a.path, u, *v) : "-", range, a.label});
+    }
+    print_rows({"  path", "value", "range", "label"}, rows, false);
+    return kExitOk;
+  }
+  if (kind == Kind::setups) {
+    fmt::print("{:<12}{}\n{:<12}{}\n{:<12}{}\n", "vehicle", id_text(x["vehicle_id"]), "parent", id_text(x["parent_id"]),
+               "author", str(x, "author"));
+    if (!str(x, "notes").empty()) fmt::print("{:<12}{}\n", "notes", str(x, "notes"));
+    std::optional<VehicleDescription> d;
+    if (auto v = remote.get("/vehicles/" + id_text(x["vehicle_id"]))) d = describe(*v);
+    fmt::print("\nvalues\n");
+    std::vector<std::vector<std::string>> rows;
+    if (x.contains("values") && x["values"].is_object())
+      for (auto it = x["values"].begin(); it != x["values"].end(); ++it) {
+        const Unit u = d ? unit_of(*d, it.key()) : Unit::none;
+        std::string vehicle_value = "-";
+        if (d)
+          if (auto dv = get_parameter(*d, it.key())) vehicle_value = api::format_display(it.key(), u, *dv);
+        rows.push_back({"  " + with_unit(it.key(), u, false), display(it.key(), u, it.value()), vehicle_value});
+      }
+    print_rows({"  path", "value", "vehicle's own"}, rows, false);
+    return kExitOk;
+  }
+  // tracks
+  if (!str(x, "notes").empty()) fmt::print("{:<12}{}\n", "notes", str(x, "notes"));
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& c : x.value("conditions", json::array())) {
+    const double v = c.value("speed", 0.0), ax = c.value("ax", 0.0), ay = c.value("ay", 0.0);
+    rows.push_back({"  " + str(c, "name"), fmt::format("{:.1f}", v * 3.6), fmt::format("{:.2f}", ax),
+                    fmt::format("{:.3f}", ax / 9.80665), fmt::format("{:.2f}", ay), fmt::format("{:.3f}", ay / 9.80665),
+                    fmt::format("{:.2f}", c.value("front_brake_share", 0.5))});
+  }
+  fmt::print("\nconditions\n");
+  print_rows({"  name", "speed[km/h]", "ax[m/s2]", "ax[g]", "ay[m/s2]", "ay[g]", "front brake share"}, rows, false);
+  rows.clear();
+  for (const auto& t : x.value("targets", json::array())) {
+    const std::string q = str(t, "quantity");
+    const Unit u = quantity_unit(q);
+    rows.push_back({"  " + str(t, "condition"), with_unit(q, u, true), display(q, u, t.value("value", json())),
+                    t.contains("tolerance") ? display(q, u, t["tolerance"]) : "", t.contains("weight") ? t["weight"].dump() : ""});
+  }
+  if (!rows.empty()) {
+    fmt::print("\ntargets\n");
+    print_rows({"  condition", "quantity", "value", "tolerance", "weight"}, rows, false);
+  }
+  rows.clear();
+  for (const auto& t : x.value("constraints", json::array())) {
+    const std::string q = str(t, "quantity");
+    const Unit u = quantity_unit(q);
+    rows.push_back({"  " + str(t, "condition"), with_unit(q, u, true), t.contains("min") ? display(q, u, t["min"]) : "",
+                    t.contains("max") ? display(q, u, t["max"]) : ""});
+  }
+  if (!rows.empty()) {
+    fmt::print("\nconstraints\n");
+    print_rows({"  condition", "quantity", "min", "max"}, rows, false);
+  }
+  return kExitOk;
+}
+
+}  // namespace pitlane::cli

@@ -1,0 +1,203 @@
+// The tables people read, in engineering units (mm, deg, N, %, km/h, g), printed from the JSON of
+// trims and optimisation results as the api codecs write it (SI): the in-process commands encode
+// their results with the same codecs, and a server's replies are that JSON, so both paths share
+// these printers.
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "cli.hpp"
+#include "pitlane/api/units.hpp"
+
+namespace pitlane::cli {
+
+namespace {
+
+double number(const json& j, const char* key, double fallback = std::nan("")) {
+  auto it = j.find(key);
+  return it != j.end() && it->is_number() ? it->get<double>() : fallback;
+}
+
+std::string text(const json& j, const char* key) {
+  auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+// A quantity of a trim's "quantities" in its display unit ("-" when the trim has none).
+std::string quantity_cell(const json& trim, Q q) {
+  const auto& info = quantity_table()[static_cast<int>(q)];
+  const json& qs = trim.contains("quantities") ? trim["quantities"] : json::object();
+  auto it = qs.find(std::string(info.name));
+  if (it == qs.end() || !it->is_number()) return "-";
+  return api::format_display(info.name, info.unit, it->get<double>());
+}
+
+std::string quantity_label(Q q, std::string_view open = " [", std::string_view close = "]") {
+  const auto& info = quantity_table()[static_cast<int>(q)];
+  const auto du = api::display_unit_for(info.name, info.unit);
+  return std::string(info.name) + (du.symbol.empty() ? "" : std::string(open) + std::string(du.symbol) + std::string(close));
+}
+
+void print_condition(const json& c) {
+  const double speed = number(c, "speed", 0), ax = number(c, "ax", 0), ay = number(c, "ay", 0);
+  const std::string name = text(c, "name");
+  fmt::print("condition   speed {:.2f} m/s ({:.1f} km/h), ax {:.2f} m/s^2 ({:.3f} g), ay {:.2f} m/s^2 ({:.3f} g)\n", speed,
+             speed * 3.6, ax, ax / 9.80665, ay, ay / 9.80665);
+  fmt::print("            front brake share {:.2f}, engine brake share {:.2f}{}\n", number(c, "front_brake_share", 0.5),
+             number(c, "engine_brake_share", 0.0), name.empty() ? "" : ", name '" + name + "'");
+}
+
+}  // namespace
+
+void print_trim_table(std::string_view vehicle_name, const json& t) {
+  fmt::print("vehicle     {}\n", vehicle_name);
+  print_condition(t.contains("condition") ? t["condition"] : json::object());
+  const std::string status = text(t, "status");
+  if (status != "ok") {
+    fmt::print("status      {}\n            {}\n", status, text(t, "message"));
+    return;
+  }
+  fmt::print("status      ok ({} Newton steps, {} exact Jacobians, scaled residual {:.1e})\n", t.value("iterations", 0),
+             t.value("jacobians", 0), number(t, "residual"));
+  if (t.contains("flags") && t["flags"].is_array() && !t["flags"].empty()) {
+    std::string f;
+    for (const auto& s : t["flags"]) f += (f.empty() ? "" : ", ") + (s.is_string() ? s.get<std::string>() : s.dump());
+    fmt::print("flags       {}\n", f);
+  }
+  struct Group {
+    const char* title;
+    std::vector<Q> items;
+  };
+  const std::vector<Group> groups = {
+      {"geometry", {Q::wheelbase, Q::caster, Q::normal_trail, Q::trail, Q::squat_angle, Q::transfer_angle,
+                    Q::anti_squat_ratio, Q::cog_height}},
+      {"attitude", {Q::pitch, Q::roll, Q::steer, Q::yaw, Q::pivot_height}},
+      {"suspension", {Q::front_travel, Q::rear_shock_travel, Q::rear_wheel_travel, Q::swingarm_angle,
+                      Q::front_spring_force, Q::rear_spring_force, Q::front_stop_force, Q::rear_stop_force}},
+      {"tyres", {Q::front_load, Q::rear_load, Q::front_longitudinal_force, Q::rear_longitudinal_force,
+                 Q::front_lateral_force, Q::rear_lateral_force, Q::front_camber, Q::rear_camber, Q::front_sideslip,
+                 Q::rear_sideslip, Q::front_slip_ratio, Q::rear_slip_ratio, Q::front_grip_usage, Q::rear_grip_usage}},
+      {"drive and controls", {Q::chain_tension, Q::chain_tension_lower, Q::drive_torque, Q::front_brake_torque,
+                              Q::rear_brake_torque, Q::steering_torque}},
+  };
+  for (const auto& g : groups) {
+    fmt::print("\n{}\n", g.title);
+    for (Q q : g.items) fmt::print("  {:<32} {:>10}\n", quantity_label(q), quantity_cell(t, q));
+  }
+}
+
+void print_sweep_table(std::string_view vehicle_name, double speed, const json& trims) {
+  const std::vector<Q> cols = {Q::front_travel, Q::rear_shock_travel, Q::wheelbase, Q::normal_trail, Q::caster,
+                               Q::squat_angle, Q::roll, Q::front_load, Q::rear_load};
+  fmt::print("vehicle {}, speed {:.2f} m/s ({:.1f} km/h)\n\n", vehicle_name, speed, speed * 3.6);
+  std::string head = fmt::format("{:>9} {:>9} {:<15}", "ax[m/s2]", "ay[m/s2]", "status");
+  for (Q q : cols) head += fmt::format(" {:>22}", quantity_label(q, "[", "]"));
+  fmt::print("{}\n", head);
+  for (const auto& r : trims) {
+    const json& c = r.contains("condition") ? r["condition"] : json::object();
+    std::string line = fmt::format("{:>9.2f} {:>9.2f} {:<15}", number(c, "ax", 0), number(c, "ay", 0), text(r, "status"));
+    for (Q q : cols) line += fmt::format(" {:>22}", text(r, "status") == "ok" ? quantity_cell(r, q) : "-");
+    fmt::print("{}\n", line);
+  }
+}
+
+namespace {
+
+Unit unit_of(VehicleDescription& v, const std::string& path) {
+  for (const auto& p : list_parameters(v))
+    if (p.path == path) return p.unit;
+  return Unit::none;
+}
+
+// A change in workshop terms, where the hardware makes it one. Preload as a length: the force over
+// the rate, before (base vehicle) and after (the optimised one, whose rate may have changed too).
+std::string workshop(const VehicleDescription& v, const VehicleDescription& after_v, const std::string& path,
+                     double before, double after) {
+  const double d = after - before;
+  if (std::abs(d) < 1e-12) return "unchanged";
+  auto preload = [&](double k0, double k1) {
+    if (!(k0 > 0 && k1 > 0)) return std::string();
+    const double mm = 1e3 * (after / k1 - before / k0);
+    return k0 == k1 ? fmt::format("{:+.1f} mm of preload at {:.1f} N/mm", mm, k1 * 1e-3)
+                    : fmt::format("{:+.1f} mm of preload ({:.1f} mm on the new {:.1f} N/mm spring)", mm, 1e3 * after / k1,
+                                  k1 * 1e-3);
+  };
+  if (path == "fork.spring.preload") return preload(v.fork.spring.stiffness, after_v.fork.spring.stiffness);
+  if (path == "shock.spring.preload") return preload(v.shock.spring.stiffness, after_v.shock.spring.stiffness);
+  if (path == "fork.spring.stiffness")
+    return fmt::format("fit {:.1f} N/mm springs in each leg ({:.1f} N/mm together)", after * 0.5e-3, after * 1e-3);
+  if (path == "shock.spring.stiffness") return fmt::format("fit a {:.1f} N/mm shock spring", after * 1e-3);
+  if (path == "fork.offset_z")
+    return d < 0 ? fmt::format("fork {:.1f} mm higher in the clamps (legs slid up, front lower)", -1e3 * d)
+                 : fmt::format("fork {:.1f} mm lower in the clamps (front higher)", 1e3 * d);
+  if (path == "fork.offset_x") return fmt::format("{:+.1f} mm of triple-clamp offset", 1e3 * d);
+  if (path == "rear_linkage.rod_length") return fmt::format("rod {:+.1f} mm", 1e3 * d);
+  if (path == "transmission.pinion_x") return fmt::format("pinion {:.1f} mm {}", 1e3 * std::abs(d), d > 0 ? "forward" : "back");
+  if (path == "transmission.pinion_z") return fmt::format("pinion {:.1f} mm {}", 1e3 * std::abs(d), d > 0 ? "up" : "down");
+  return "";
+}
+
+const json& array_of(const json& r, const char* key) {
+  static const json empty = json::array();
+  auto it = r.find(key);
+  return it != r.end() && it->is_array() ? *it : empty;
+}
+
+}  // namespace
+
+void print_optimize_table(const VehicleDescription& base, const json& r) {
+  VehicleDescription vehicle = base;
+  // The optimised vehicle: the base with the settable values (what the optimiser reports on).
+  VehicleDescription after = base;
+  for (const auto& i : array_of(r, "independents")) (void)set_parameter(after, text(i, "path"), number(i, "settable"));
+
+  fmt::print("status      {} ({} iterations, {:.1f} ms)\n            {}\n", text(r, "status"), r.value("iterations", 0),
+             number(r, "time", 0) * 1e3, text(r, "message"));
+  fmt::print("\nindependents{:>38} {:>12} {:>12}\n", "initial", "optimized", "settable");
+  for (const auto& i : array_of(r, "independents")) {
+    const std::string path = text(i, "path");
+    const Unit u = unit_of(vehicle, path);
+    const auto du = api::display_unit(u);
+    const std::string label = path + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
+    fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, api::format_display(path, u, number(i, "initial")),
+               api::format_display(path, u, number(i, "optimized")), api::format_display(path, u, number(i, "settable")),
+               workshop(vehicle, after, path, number(i, "initial"), number(i, "settable")));
+  }
+  auto measures = [&](const char* title, const json& ms, bool target) {
+    if (ms.empty()) return;
+    fmt::print("\n{}{:>38} {:>12} {:>12}\n", title, "initial", "achieved", target ? "target" : "bounds");
+    for (const auto& m : ms) {
+      const std::string quantity = text(m, "quantity");
+      const auto q = quantity_by_name(quantity);
+      const Unit u = q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
+      const auto du = api::display_unit_for(quantity, u);
+      const std::string label =
+          quantity + " @ " + text(m, "condition") + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
+      std::string goal;
+      if (target) goal = api::format_display(quantity, u, number(m, "value"));
+      else goal = (m.contains("min") ? api::format_display(quantity, u, number(m, "min")) : "") + ".." +
+                  (m.contains("max") ? api::format_display(quantity, u, number(m, "max")) : "");
+      fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, api::format_display(quantity, u, number(m, "initial")),
+                 api::format_display(quantity, u, number(m, "achieved")), goal,
+                 m.value("satisfied", false) ? "ok" : "not met");
+    }
+  };
+  measures("targets", array_of(r, "targets"), true);
+  measures("constraints", array_of(r, "constraints"), false);
+  const json& sens = array_of(r, "sensitivities");
+  if (!sens.empty()) fmt::print("\nsensitivities at the optimum\n");
+  for (const auto& s : sens) {
+    const std::string path = text(s, "path"), quantity = text(s, "quantity");
+    const Unit pu = unit_of(vehicle, path);
+    const auto pdu = api::display_unit(pu);
+    const auto q = quantity_by_name(quantity);
+    const Unit qu = q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
+    const auto qdu = api::display_unit_for(quantity, qu);
+    // per display unit of the parameter: d(display q) / d(display p)
+    const double per = number(s, "value") * qdu.factor / pdu.factor;
+    fmt::print("  +1 {} of {} gives {:+.4g} {} of {} at {}\n", pdu.symbol.empty() ? "unit" : std::string(pdu.symbol), path,
+               per, qdu.symbol, quantity, text(s, "condition"));
+  }
+}
+
+}  // namespace pitlane::cli
