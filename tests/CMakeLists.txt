@@ -49,3 +49,12 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
 # The curl examples of server/README.md, run as printed against a real server.
 add_test(NAME server.readme_examples
          COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/server/readme_examples.sh" $<TARGET_FILE:pitlane-server> "${PROJECT_SOURCE_DIR}/server/README.md")
+
+# The CLI against a live server: real pitlane-server and pitlane processes; the server's own
+# replies (read with the tests' HTTP client) are what the CLI's answers are checked against.
+add_executable(cli_remote_tests cli/remote_test.cpp)
+target_link_libraries(cli_remote_tests PRIVATE pitlane_server_core GTest::gtest_main)
+target_compile_definitions(cli_remote_tests PRIVATE PITLANE_CLI="$<TARGET_FILE:pitlane>"
+  PITLANE_SERVER="$<TARGET_FILE:pitlane-server>" PITLANE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+add_dependencies(cli_remote_tests pitlane pitlane-server)
+gtest_discover_tests(cli_remote_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,524 @@
+// The pitlane CLI against a live server, as a user runs it: a real pitlane-server process on a free
+// loopback port with a temporary database, the real pitlane binary, its exit codes, stdout and
+// stderr. The answers are compared with what the server itself says (its HTTP replies, read with a
+// separate client) and with the in-process commands, never with numbers written here.
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "../server/process_support.hpp"
+#include "../server/server_support.hpp"
+
+namespace {
+
+using pitlane::test::Client;
+using pitlane::test::kListening;
+using pitlane::test::Process;
+using pitlane::test::TempDir;
+using nlohmann::json;
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+};
+std::ostream& operator<<(std::ostream& os, const Outcome& r) {
+  return os << "exit " << r.code << "\n--- stdout\n" << r.out.substr(0, 3000) << "\n--- stderr\n" << r.err.substr(0, 3000);
+}
+
+// Runs `pitlane ARGS` (no shell: arguments as given).
+Outcome pitlane(std::vector<std::string> args, const std::string& stdin_text = "") {
+  args.insert(args.begin(), PITLANE_CLI);
+  Process p(args, stdin_text);
+  Outcome r;
+  r.code = p.wait_exit(60);
+  r.out = p.out();
+  r.err = p.err();
+  return r;
+}
+
+json parse(const std::string& text) { return json::parse(text, nullptr, false); }
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+std::string write_file(const TempDir& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir.file(name);
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+// A pitlane-server process on a free port with a new (seeded) database.
+class LiveServer {
+ public:
+  explicit LiveServer(const TempDir& dir, const std::string& tokens_file = "")
+      : process_(args(dir, tokens_file)) {
+    port_ = std::stoi("0" + process_.wait_for(kListening));
+    EXPECT_GT(port_, 0) << process_.err();
+  }
+  ~LiveServer() {
+    process_.signal(SIGTERM);
+    process_.wait_exit();
+  }
+  int port() const { return port_; }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  static std::vector<std::string> args(const TempDir& dir, const std::string& tokens_file) {
+    std::vector<std::string> a = {PITLANE_SERVER, "--db", dir.file("team.db"), "--port", "0", "--threads", "8"};
+    if (!tokens_file.empty()) a.insert(a.end(), {"--tokens", tokens_file});
+    return a;
+  }
+  Process process_;
+  int port_ = 0;
+};
+
+class cli_remote : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // Only what a test sets itself: the runner's environment must not point the CLI elsewhere.
+    unsetenv("PITLANE_SERVER");
+    unsetenv("PITLANE_TOKEN");
+    server_ = std::make_unique<LiveServer>(dir_);
+    client_ = std::make_unique<Client>(server_->port());
+  }
+  void TearDown() override {
+    client_.reset();
+    server_.reset();
+  }
+  // `pitlane --server URL ARGS`
+  Outcome remote(std::vector<std::string> args, const std::string& stdin_text = "") {
+    args.insert(args.begin(), {"--server", server_->url()});
+    return pitlane(std::move(args), stdin_text);
+  }
+  static std::string reference_vehicle() { return pitlane::test::read_text(std::string(PITLANE_DATA_DIR) + "/vehicles/reference-sport.json"); }
+
+  TempDir dir_;
+  std::unique_ptr<LiveServer> server_;
+  std::unique_ptr<Client> client_;
+};
+
+// ---- vehicles, setups, tracks -----------------------------------------------------------------
+
+TEST_F(cli_remote, VehiclesCreateListShowDelete) {
+  json doc = parse(reference_vehicle());
+  doc["name"] = "test bike";
+  doc["rider"]["mass"] = 80.0;
+  const Outcome created = remote({"vehicles", "create", "--file", write_file(dir_, "bike.json", doc.dump()), "--json"});
+  ASSERT_EQ(created.code, 0) << created;
+  const json c = parse(created.out);
+  ASSERT_TRUE(c.is_object()) << created;
+  const int id = c["id"].get<int>();
+  EXPECT_NE(id, 1);
+  // What the server stores is what was sent.
+  const auto stored = client_->get("/vehicles/" + std::to_string(id));
+  ASSERT_EQ(stored.status, 200) << stored;
+  EXPECT_EQ(stored.doc["name"], "test bike");
+  EXPECT_EQ(stored.doc["vehicle"]["rider"]["mass"], 80.0);
+
+  // From stdin too.
+  doc["name"] = "from stdin";
+  const Outcome piped = remote({"vehicles", "create", "--file", "-"}, doc.dump());
+  ASSERT_EQ(piped.code, 0) << piped;
+  EXPECT_NE(piped.out.find("from stdin"), std::string::npos) << piped;
+
+  const Outcome list = remote({"vehicles", "list", "--csv"});
+  ASSERT_EQ(list.code, 0) << list;
+  const auto rows = lines_of(list.out);
+  ASSERT_EQ(rows.size(), 4u) << list;  // header, the seed bike and the two new ones
+  EXPECT_EQ(rows[0], "id,name,version,updated");
+  EXPECT_EQ(rows[2].rfind(std::to_string(id) + ",test bike,1,", 0), 0u) << rows[2];
+  const Outcome table = remote({"vehicles", "list"});
+  EXPECT_EQ(table.code, 0) << table;
+  EXPECT_NE(table.out.find("test bike"), std::string::npos) << table;
+  const Outcome as_json = remote({"vehicles", "list", "--json"});
+  ASSERT_EQ(as_json.code, 0) << as_json;
+  EXPECT_EQ(parse(as_json.out)["vehicles"], client_->get("/vehicles").doc["vehicles"]);
+
+  const Outcome show = remote({"vehicles", "show", std::to_string(id), "--json"});
+  ASSERT_EQ(show.code, 0) << show;
+  EXPECT_EQ(parse(show.out), stored.doc);
+  const Outcome readable = remote({"vehicles", "show", std::to_string(id)});
+  ASSERT_EQ(readable.code, 0) << readable;
+  EXPECT_NE(readable.out.find("test bike"), std::string::npos) << readable;
+  // The adjustables in engineering units: the rider's 80 kg, the fork offset in mm.
+  EXPECT_TRUE(std::regex_search(readable.out, std::regex(R"(rider\.mass \[kg\]\s+80\.00)"))) << readable;
+  const double offset_mm = stored.doc["vehicle"]["fork"]["offset_x"].get<double>() * 1e3;
+  EXPECT_TRUE(std::regex_search(readable.out, std::regex("fork\\.offset_x \\[mm\\]\\s+" + std::to_string(offset_mm).substr(0, 4))))
+      << readable;
+
+  const Outcome del = remote({"vehicles", "delete", std::to_string(id)});
+  EXPECT_EQ(del.code, 0) << del;
+  EXPECT_EQ(client_->get("/vehicles/" + std::to_string(id)).status, 404);
+  const Outcome gone = remote({"vehicles", "show", std::to_string(id)});
+  EXPECT_EQ(gone.code, 2) << gone;
+  EXPECT_NE(gone.err.find("Not Found"), std::string::npos) << gone;
+}
+
+TEST_F(cli_remote, SetupsCreateWithSetsAndFileListShowDelete) {
+  const Outcome created = remote({"setups", "create", "--vehicle-id", "1", "--parent", "1", "--name", "T1 more support",
+                              "--set", "fork.spring.preload=435", "--set", "shock.spring.preload=822", "--json"});
+  ASSERT_EQ(created.code, 0) << created;
+  const int id = parse(created.out)["id"].get<int>();
+  const auto stored = client_->get("/setups/" + std::to_string(id));
+  ASSERT_EQ(stored.status, 200) << stored;
+  EXPECT_EQ(stored.doc["parent_id"], 1);
+  EXPECT_EQ(stored.doc["vehicle_id"], 1);
+  EXPECT_EQ(stored.doc["name"], "T1 more support");
+  EXPECT_EQ(stored.doc["values"], (json{{"fork.spring.preload", 435.0}, {"shock.spring.preload", 822.0}}));
+
+  // A file of plain {path: value}, as the in-process --setup takes, with the name on the command line.
+  const std::string file = write_file(dir_, "setup.json", R"({"fork.offset_z": 0.51})");
+  const Outcome from_file = remote({"setups", "create", "--vehicle-id", "1", "--file", file, "--name", "lower front"});
+  ASSERT_EQ(from_file.code, 0) << from_file;
+  const auto all = client_->get("/vehicles/1/setups");
+  ASSERT_EQ(all.doc["setups"].size(), 3u) << all;
+  EXPECT_EQ(all.doc["setups"][2]["values"]["fork.offset_z"], 0.51);
+  EXPECT_TRUE(all.doc["setups"][2]["parent_id"].is_null());
+
+  const Outcome list = remote({"setups", "list", "--vehicle-id", "1", "--csv"});
+  ASSERT_EQ(list.code, 0) << list;
+  const auto rows = lines_of(list.out);
+  ASSERT_EQ(rows.size(), 4u) << list;
+  EXPECT_EQ(rows[0], "id,vehicle,parent,name,version,author,updated");
+  EXPECT_EQ(rows[2].rfind(std::to_string(id) + ",1,1,T1 more support,1,", 0), 0u) << rows[2];
+  const Outcome everything = remote({"setups", "list", "--json"});  // every vehicle's setups
+  ASSERT_EQ(everything.code, 0) << everything;
+  EXPECT_EQ(parse(everything.out)["setups"], all.doc["setups"]);
+
+  const Outcome show = remote({"setups", "show", std::to_string(id)});
+  ASSERT_EQ(show.code, 0) << show;
+  EXPECT_TRUE(std::regex_search(show.out, std::regex(R"(parent\s+1)"))) << show;
+  EXPECT_TRUE(std::regex_search(show.out, std::regex(R"(fork\.spring\.preload \[N\]\s+435\.0)"))) << show;
+  const Outcome raw = remote({"setups", "show", std::to_string(id), "--json"});
+  EXPECT_EQ(parse(raw.out), stored.doc);
+
+  // The parent cannot go while a setup derives from it: the server's 409, its words.
+  const auto in_use = client_->del("/setups/1");
+  ASSERT_EQ(in_use.status, 409);
+  const Outcome refused = remote({"setups", "delete", "1"});
+  EXPECT_EQ(refused.code, 2) << refused;
+  EXPECT_NE(refused.err.find("Conflict: " + in_use.doc["detail"].get<std::string>()), std::string::npos) << refused;
+
+  const Outcome del = remote({"setups", "delete", std::to_string(id)});
+  EXPECT_EQ(del.code, 0) << del;
+  EXPECT_EQ(client_->get("/setups/" + std::to_string(id)).status, 404);
+}
+
+TEST_F(cli_remote, TracksCreateListShowDelete) {
+  const json track = {{"name", "Mugello T1"},
+                      {"notes", "end of the straight"},
+                      {"conditions", {{{"name", "straight"}, {"speed", 95}, {"ax", 0}, {"ay", 0}},
+                                      {{"name", "T1 braking"}, {"speed", 80}, {"ax", -11}, {"ay", 0}, {"front_brake_share", 0.9}}}},
+                      {"targets", {{{"condition", "T1 braking"}, {"quantity", "front_travel"}, {"value", 0.1}}}}};
+  const Outcome created = remote({"tracks", "create", "--file", write_file(dir_, "track.json", track.dump())});
+  ASSERT_EQ(created.code, 0) << created;
+  const auto tracks = client_->get("/tracks");
+  ASSERT_EQ(tracks.doc["tracks"].size(), 2u) << tracks;
+  const json& stored = tracks.doc["tracks"][1];
+  EXPECT_EQ(stored["name"], "Mugello T1");
+  EXPECT_EQ(stored["conditions"][1]["ax"], -11);
+  const std::string id = std::to_string(stored["id"].get<int>());
+  EXPECT_NE(created.out.find("stored track " + id + " 'Mugello T1'"), std::string::npos) << created;
+
+  const Outcome list = remote({"tracks", "list", "--csv"});
+  ASSERT_EQ(list.code, 0) << list;
+  const auto rows = lines_of(list.out);
+  ASSERT_EQ(rows.size(), 3u) << list;
+  EXPECT_EQ(rows[2].rfind(id + ",Mugello T1,2,1,1,", 0), 0u) << rows[2];
+
+  const Outcome show = remote({"tracks", "show", id});
+  ASSERT_EQ(show.code, 0) << show;
+  // Speeds in km/h, accelerations in m/s^2 and g, targets in mm.
+  EXPECT_TRUE(std::regex_search(show.out, std::regex(R"(T1 braking\s+288\.0\s+-11\.00\s+-1\.122)"))) << show;
+  EXPECT_TRUE(std::regex_search(show.out, std::regex(R"(front_travel \[mm\]\s+100\.0)"))) << show;
+  EXPECT_EQ(parse(remote({"tracks", "show", id, "--json"}).out), client_->get("/tracks/" + id).doc);
+
+  EXPECT_EQ(remote({"tracks", "delete", id}).code, 0);
+  EXPECT_EQ(client_->get("/tracks/" + id).status, 404);
+}
+
+// ---- computations -----------------------------------------------------------------------------
+
+TEST_F(cli_remote, TrimBySetupIdMatchesTheServerAndTheInProcessTrim) {
+  const Outcome r = remote({"trim", "--setup-id", "1", "--speed", "216km/h", "--ax", "-8", "--ay", "0", "--front-brake-share", "1", "--json"});
+  ASSERT_EQ(r.code, 0) << r;
+  const json cli = parse(r.out);
+  ASSERT_EQ(cli["trims"].size(), 1u) << r;
+  const json& q = cli["trims"][0]["quantities"];
+
+  // The server's own POST /trim of the same condition.
+  const auto direct = client_->post("/trim", {{"setup_id", 1}, {"conditions", {{{"speed", 60}, {"ax", -8}, {"ay", 0}, {"front_brake_share", 1}}}}});
+  ASSERT_EQ(direct.status, 200) << direct;
+  const json& dq = direct.doc["trims"][0]["quantities"];
+  ASSERT_EQ(q.size(), dq.size());
+  for (auto it = dq.begin(); it != dq.end(); ++it) EXPECT_DOUBLE_EQ(q[it.key()].get<double>(), it->get<double>()) << it.key();
+
+  // The in-process trim of setup 1's values on the reference bike (vehicle 1 is that bike).
+  const auto setup = client_->get("/setups/1");
+  const std::string file = write_file(dir_, "setup1.json", json{{"values", setup.doc["values"]}}.dump());
+  const Outcome local = pitlane({"trim", "--setup", file, "--speed", "60", "--ax", "-8", "--ay", "0", "--front-brake-share", "1", "--json"});
+  ASSERT_EQ(local.code, 0) << local;
+  const json local_doc = parse(local.out);
+  const json& lq = local_doc["quantities"];
+  ASSERT_EQ(lq.size(), q.size());
+  for (auto it = lq.begin(); it != lq.end(); ++it)
+    EXPECT_NEAR(q[it.key()].get<double>(), it->get<double>(), 1e-9 * std::max(1.0, std::abs(it->get<double>()))) << it.key();
+
+  // The table: engineering units, the same numbers as the JSON.
+  const Outcome table = remote({"trim", "--setup-id", "1", "--speed", "60", "--ax", "-8", "--ay", "0", "--front-brake-share", "1"});
+  ASSERT_EQ(table.code, 0) << table;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(table.out, m, std::regex(R"(wheelbase \[mm\]\s+([0-9.]+))"))) << table;
+  EXPECT_NEAR(std::stod(m[1]), 1e3 * q["wheelbase"].get<double>(), 0.5);
+  ASSERT_TRUE(std::regex_search(table.out, m, std::regex(R"(caster \[deg\]\s+([0-9.]+))"))) << table;
+  EXPECT_NEAR(std::stod(m[1]), q["caster"].get<double>() * 180 / M_PI, 0.01);
+  EXPECT_NE(table.out.find("reference-sport"), std::string::npos) << table;
+  // The table of the in-process command, but for the vehicle's line and the run, is the same text.
+  const Outcome local_table = pitlane({"trim", "--setup", file, "--speed", "60", "--ax", "-8", "--ay", "0", "--front-brake-share", "1"});
+  auto body = [](const std::string& t) {
+    const auto from = t.find("condition"), to = t.find("\nsetup 1 on the server");
+    return t.substr(from, to == std::string::npos ? std::string::npos : to - from);
+  };
+  std::string lt = body(local_table.out);
+  while (!lt.empty() && lt.back() == '\n') lt.pop_back();
+  EXPECT_EQ(body(table.out), lt + "\n");
+}
+
+TEST_F(cli_remote, TrimAtATracksConditions) {
+  const Outcome r = remote({"trim", "--setup-id", "1", "--track-id", "1", "--json"});
+  ASSERT_EQ(r.code, 0) << r;
+  const json trims = parse(r.out)["trims"];
+  const json conditions = client_->get("/tracks/1").doc["conditions"];
+  ASSERT_EQ(trims.size(), conditions.size());
+  for (std::size_t i = 0; i < trims.size(); ++i) {
+    EXPECT_EQ(trims[i]["condition"]["name"], conditions[i]["name"]);
+    EXPECT_EQ(trims[i]["status"], "ok");
+  }
+  const Outcome table = remote({"trim", "--setup-id", "1", "--track-id", "1"});
+  ASSERT_EQ(table.code, 0) << table;
+  for (const auto& c : conditions)
+    EXPECT_NE(table.out.find("name '" + c["name"].get<std::string>() + "'"), std::string::npos) << table;
+}
+
+TEST_F(cli_remote, NoEquilibriumPrintsTheTrimAndExits2) {
+  const Outcome r = remote({"trim", "--setup-id", "1", "--speed", "30", "--ax", "15", "--ay", "0"});
+  EXPECT_EQ(r.code, 2) << r;
+  EXPECT_NE(r.out.find("status      wheelie"), std::string::npos) << r;
+  EXPECT_NE(r.err.find("no equilibrium"), std::string::npos) << r;
+}
+
+TEST_F(cli_remote, SweepCsvIsTheServersCsvWithARowPerCondition) {
+  const Outcome r = remote({"sweep", "--setup-id", "1", "--speed", "40", "--ax", "-8:5:0.5", "--ay", "0:6:2", "--csv"});
+  ASSERT_EQ(r.code, 0) << r;
+  const auto rows = lines_of(r.out);
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows[0].rfind("speed,ax,ay,status,iterations,wheelbase,", 0), 0u) << rows[0];
+  EXPECT_EQ(rows.size(), 1u + 27u * 4u);
+  // Every (ax, ay) of the grid once.
+  std::set<std::pair<long, long>> grid;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    std::istringstream cells(rows[i]);
+    std::string speed, ax, ay;
+    std::getline(cells, speed, ',');
+    std::getline(cells, ax, ',');
+    std::getline(cells, ay, ',');
+    EXPECT_EQ(std::stod(speed), 40.0);
+    grid.insert({std::lround(std::stod(ax) * 10), std::lround(std::stod(ay) * 10)});
+  }
+  EXPECT_EQ(grid.size(), 27u * 4u);
+  EXPECT_EQ(*grid.begin(), std::make_pair(-80L, 0L));
+  EXPECT_EQ(*grid.rbegin(), std::make_pair(50L, 60L));
+  // Exactly what the server sends for that sweep.
+  auto direct = client_->send("POST", "/sweep",
+                              json{{"setup_id", 1}, {"speed", 40}, {"ax", {{"from", -8}, {"to", 5}, {"step", 0.5}}},
+                                   {"ay", {{"from", 0}, {"to", 6}, {"step", 2}}}}
+                                  .dump(),
+                              "application/json", {{"Accept", "text/csv"}});
+  ASSERT_EQ(direct.status, 200) << direct;
+  EXPECT_EQ(r.out, direct.body);
+
+  const Outcome table = remote({"sweep", "--setup-id", "1", "--speed", "40", "--ax", "-4:0:2", "--ay", "0"});
+  ASSERT_EQ(table.code, 0) << table;
+  EXPECT_NE(table.out.find("front_travel[mm]"), std::string::npos) << table;
+  const Outcome j = remote({"sweep", "--vehicle-id", "1", "--speed", "40", "--ax", "-4:0:2", "--ay", "0", "--json"});
+  ASSERT_EQ(j.code, 0) << j;
+  EXPECT_EQ(parse(j.out)["trims"].size(), 3u);
+}
+
+TEST_F(cli_remote, OptimizeATrackAndSaveCreatesASetupWithTheBaseAsParent) {
+  const Outcome r = remote({"optimize", "--track-id", "1", "--setup-id", "1", "--free", "fork.offset_z", "--free", "fork.offset_x",
+                        "--save-as", "T1 optimised", "--json"});
+  ASSERT_EQ(r.code, 0) << r;
+  const json result = parse(r.out);
+  ASSERT_TRUE(result.contains("saved_setup_id")) << r;
+  ASSERT_EQ(result["independents"].size(), 2u);
+  EXPECT_EQ(result["targets"].size(), client_->get("/tracks/1").doc["targets"].size());
+  const auto saved = client_->get("/setups/" + std::to_string(result["saved_setup_id"].get<int>()));
+  ASSERT_EQ(saved.status, 200) << saved;
+  EXPECT_EQ(saved.doc["parent_id"], 1);
+  EXPECT_EQ(saved.doc["name"], "T1 optimised");
+  for (const auto& i : result["independents"])
+    EXPECT_DOUBLE_EQ(saved.doc["values"][i["path"].get<std::string>()].get<double>(), i["settable"].get<double>());
+  // The base setup's other values are kept.
+  EXPECT_EQ(saved.doc["values"]["fork.spring.preload"], client_->get("/setups/1").doc["values"]["fork.spring.preload"]);
+
+  // The table, in workshop terms, names the saved setup.
+  const Outcome table = remote({"optimize", "--track-id", "1", "--setup-id", "1", "--free", "fork.offset_z", "--save-as", "again"});
+  ASSERT_EQ(table.code, 0) << table;
+  EXPECT_NE(table.out.find("fork.offset_z [mm]"), std::string::npos) << table;
+  EXPECT_NE(table.out.find("in the clamps"), std::string::npos) << table;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(table.out, m, std::regex(R"(saved as setup (\d+) 'again' \(version 1, parent 1\))"))) << table;
+  EXPECT_EQ(client_->get("/setups/" + m[1].str()).doc["parent_id"], 1);
+
+  // An adjustable the vehicle does not have is a usage error, before anything is sent.
+  const Outcome bad = remote({"optimize", "--track-id", "1", "--setup-id", "1", "--free", "frame.mass"});
+  EXPECT_EQ(bad.code, 1) << bad;
+  EXPECT_NE(bad.err.find("frame.mass is not an adjustable of vehicle 1"), std::string::npos) << bad;
+}
+
+// ---- refusals, reachability, usage --------------------------------------------------------------
+
+TEST_F(cli_remote, ARefusedRequestPrintsTheServersProblemAndExits2) {
+  const json body = {{"name", "bad"}, {"values", {{"fork.spring.stiffness", 20500}, {"frame.mass", 3}}}};
+  const auto direct = client_->post("/vehicles/1/setups", body);
+  ASSERT_EQ(direct.status, 422) << direct;
+  const Outcome r = remote({"setups", "create", "--vehicle-id", "1", "--name", "bad", "--set", "fork.spring.stiffness=20500",
+                        "--set", "frame.mass=3"});
+  EXPECT_EQ(r.code, 2) << r;
+  EXPECT_NE(r.err.find("pitlane: " + direct.doc["title"].get<std::string>() + ": " + direct.doc["detail"].get<std::string>()),
+            std::string::npos)
+      << r;
+  for (const auto& e : direct.doc["errors"])
+    EXPECT_NE(r.err.find(e["pointer"].get<std::string>() + ": " + e["message"].get<std::string>()), std::string::npos) << r;
+  EXPECT_EQ(client_->get("/vehicles/1/setups").doc["setups"].size(), 1u);  // nothing stored
+
+  // --json: the problem document on stdout.
+  const Outcome j = remote({"setups", "create", "--vehicle-id", "1", "--name", "bad", "--set", "fork.spring.stiffness=20500", "--json"});
+  EXPECT_EQ(j.code, 2) << j;
+  const json problem = parse(j.out);
+  ASSERT_TRUE(problem.is_object()) << j;
+  EXPECT_EQ(problem["status"], 422);
+  EXPECT_EQ(problem["errors"][0]["pointer"], "/values/fork.spring.stiffness");
+
+  // An id nobody has: 404 from GET, 422 from a trim that names it.
+  const auto missing = client_->get("/setups/99");
+  const Outcome show = remote({"setups", "show", "99"});
+  EXPECT_EQ(show.code, 2) << show;
+  EXPECT_NE(show.err.find("Not Found: " + missing.doc["detail"].get<std::string>()), std::string::npos) << show;
+  const Outcome trim = remote({"trim", "--setup-id", "99", "--speed", "0", "--ax", "0", "--ay", "0"});
+  EXPECT_EQ(trim.code, 2) << trim;
+  EXPECT_NE(trim.err.find("/setup_id"), std::string::npos) << trim;
+}
+
+TEST_F(cli_remote, AServerWithTokensRefusesNoOrAWrongTokenWith401) {
+  Process make({PITLANE_SERVER, "--new-token", "alice", "--role", "engineer"});
+  ASSERT_EQ(make.wait_exit(), 0);
+  std::smatch m;
+  const std::string err = make.err();
+  ASSERT_TRUE(std::regex_search(err, m, std::regex("token for alice \\(engineer\\): ([0-9a-f]{64})"))) << err;
+  const std::string token = m[1];
+  TempDir dir;
+  const std::string tokens = write_file(dir, "tokens.txt", make.out());
+  LiveServer guarded(dir, tokens);
+  const std::string url = guarded.url();
+
+  const auto direct = Client(guarded.port()).get("/vehicles");
+  ASSERT_EQ(direct.status, 401);
+  const Outcome none = pitlane({"--server", url, "vehicles", "list"});
+  EXPECT_EQ(none.code, 2) << none;
+  EXPECT_NE(none.err.find("Unauthorized: " + direct.doc["detail"].get<std::string>()), std::string::npos) << none;
+  const Outcome wrong = pitlane({"--server", url, "--token", "not-alices-token-at-all", "vehicles", "list"});
+  EXPECT_EQ(wrong.code, 2) << wrong;
+  EXPECT_NE(wrong.err.find("Unauthorized"), std::string::npos) << wrong;
+
+  const Outcome right = pitlane({"--server", url, "--token", token, "vehicles", "list", "--csv"});
+  EXPECT_EQ(right.code, 0) << right;
+  EXPECT_EQ(lines_of(right.out).size(), 2u) << right;
+  // The token and the server from the environment; --token after the command works too.
+  setenv("PITLANE_SERVER", url.c_str(), 1);
+  setenv("PITLANE_TOKEN", token.c_str(), 1);
+  const Outcome env = pitlane({"trim", "--setup-id", "1", "--speed", "0", "--ax", "0", "--ay", "0", "--json"});
+  unsetenv("PITLANE_TOKEN");
+  const Outcome late = pitlane({"tracks", "list", "--token", token});
+  unsetenv("PITLANE_SERVER");
+  EXPECT_EQ(env.code, 0) << env;
+  EXPECT_EQ(parse(env.out)["trims"][0]["status"], "ok") << env;
+  EXPECT_EQ(late.code, 0) << late;
+}
+
+TEST(cli_remote_unreachable, APortNobodyListensOnExits3NamingTheUrl) {
+  // A port that was free a moment ago: bind, read it, close.
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len), 0);
+  const int port = ntohs(a.sin_port);
+  close(fd);
+  const std::string url = "http://127.0.0.1:" + std::to_string(port);
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"vehicles", "list"},
+                                               {"trim", "--setup-id", "1", "--speed", "0", "--ax", "0", "--ay", "0", "--json"}}) {
+    std::vector<std::string> full = {"--server", url};
+    full.insert(full.end(), args.begin(), args.end());
+    const Outcome r = pitlane(full);
+    EXPECT_EQ(r.code, 3) << r;
+    EXPECT_NE(r.err.find("cannot reach the server at " + url), std::string::npos) << r;
+  }
+}
+
+TEST_F(cli_remote, UsageErrorsExit1) {
+  EXPECT_EQ(remote({"vehicles"}).code, 1);                                   // no action
+  EXPECT_EQ(remote({"vehicles", "show"}).code, 1);                           // no id
+  EXPECT_EQ(remote({"vehicles", "show", "abc"}).code, 1);                    // not an id
+  EXPECT_EQ(remote({"tracks", "create"}).code, 1);                           // no --file
+  EXPECT_EQ(remote({"vehicles", "list", "--csv", "--json"}).code, 1);        // one format
+  const Outcome no_vehicle = remote({"setups", "create", "--set", "fork.spring.preload=400", "--name", "x"});
+  EXPECT_EQ(no_vehicle.code, 1) << no_vehicle;
+  EXPECT_NE(no_vehicle.err.find("--vehicle-id"), std::string::npos) << no_vehicle;
+  const Outcome bad_set = remote({"setups", "create", "--vehicle-id", "1", "--set", "fork.spring.preload", "--name", "x"});
+  EXPECT_EQ(bad_set.code, 1) << bad_set;
+  EXPECT_NE(bad_set.err.find("PATH=VALUE"), std::string::npos) << bad_set;
+  const Outcome no_condition = remote({"trim", "--setup-id", "1", "--speed", "10"});
+  EXPECT_EQ(no_condition.code, 1) << no_condition;
+  EXPECT_NE(no_condition.err.find("--track-id"), std::string::npos) << no_condition;
+  const Outcome bad_unit = remote({"trim", "--setup-id", "1", "--speed", "60furlongs", "--ax", "0", "--ay", "0"});
+  EXPECT_EQ(bad_unit.code, 1) << bad_unit;
+  EXPECT_NE(bad_unit.err.find("speed unit"), std::string::npos) << bad_unit;
+  const Outcome nothing_named = remote({"trim", "--speed", "0", "--ax", "0", "--ay", "0"});
+  EXPECT_EQ(nothing_named.code, 1) << nothing_named;
+  EXPECT_NE(nothing_named.err.find("--setup-id"), std::string::npos) << nothing_named;
+  const Outcome file_on_server = remote({"trim", "--setup-id", "1", "--vehicle", "x.json", "--speed", "0", "--ax", "0", "--ay", "0"});
+  EXPECT_EQ(file_on_server.code, 1) << file_on_server;
+  const Outcome no_free = remote({"optimize", "--track-id", "1", "--setup-id", "1"});
+  EXPECT_EQ(no_free.code, 1) << no_free;
+  EXPECT_NE(no_free.err.find("--free"), std::string::npos) << no_free;
+  // Without a server at all.
+  const Outcome no_server = pitlane({"vehicles", "list"});
+  EXPECT_EQ(no_server.code, 1) << no_server;
+  EXPECT_NE(no_server.err.find("--server"), std::string::npos) << no_server;
+  EXPECT_EQ(pitlane({"trim", "--setup-id", "1", "--speed", "0", "--ax", "0", "--ay", "0"}).code, 1);
+  const Outcome not_a_url = pitlane({"--server", "127.0.0.1:8080", "vehicles", "list"});
+  EXPECT_EQ(not_a_url.code, 1) << not_a_url;
+  EXPECT_NE(not_a_url.err.find("http://"), std::string::npos) << not_a_url;
+  // The server, untouched by all of this, still has only its seed.
+  EXPECT_EQ(client_->get("/vehicles/1/setups").doc["setups"].size(), 1u);
+}
+
+}  // namespace
