@@ -7,11 +7,12 @@ PITLANE_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 PITLANE_BUILD="${PITLANE_BUILD:-$PITLANE_ROOT/build}"
 
 PACKAGES=(
-  build-essential cmake pkg-config curl
+  build-essential cmake pkg-config curl jq
   libeigen3-dev coinor-libipopt-dev libcpp-httplib-dev libssl-dev nlohmann-json3-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libfmt-dev
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
 )
+# jq: the curl scripts in clients/curl (and their test).
 # clang-14 libfuzzer-14-dev libclang-rt-14-dev: scripts/fuzz.sh (libclang-rt-14-dev holds the
 # sanitizer and libFuzzer runtimes, only recommended by clang-14, and recommends are not installed).
 

@@ -58,3 +58,7 @@ target_compile_definitions(cli_remote_tests PRIVATE PITLANE_CLI="$<TARGET_FILE:p
   PITLANE_SERVER="$<TARGET_FILE:pitlane-server>" PITLANE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_dependencies(cli_remote_tests pitlane pitlane-server)
 gtest_discover_tests(cli_remote_tests DISCOVERY_TIMEOUT 60)
+# The curl automation scripts of clients/curl, each run in order against a live server and checked.
+add_test(NAME clients.curl_scripts
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/clients/curl_scripts.sh" $<TARGET_FILE:pitlane-server>
+                 "${PROJECT_SOURCE_DIR}/clients/curl" "${PROJECT_SOURCE_DIR}/data")
