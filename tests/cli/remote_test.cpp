@@ -384,6 +384,17 @@ TEST_F(cli_remote, OptimizeATrackAndSaveCreatesASetupWithTheBaseAsParent) {
   ASSERT_TRUE(std::regex_search(table.out, m, std::regex(R"(saved as setup (\d+) 'again' \(version 1, parent 1\))"))) << table;
   EXPECT_EQ(client_->get("/setups/" + m[1].str()).doc["parent_id"], 1);
 
+  // --request gives the independents (here a narrower range than the vehicle's) and the rest.
+  const std::string request = write_file(dir_, "request.json",
+      R"({"independents": [{"path": "fork.offset_z", "min": 0.500, "max": 0.510}], "time_limit": 1})");
+  const Outcome narrow = remote({"optimize", "--track-id", "1", "--setup-id", "1", "--request", request, "--json"});
+  ASSERT_EQ(narrow.code, 0) << narrow;
+  const json n = parse(narrow.out);
+  ASSERT_EQ(n["independents"].size(), 1u) << narrow;
+  EXPECT_GE(n["independents"][0]["settable"].get<double>(), 0.500 - 1e-12);
+  EXPECT_LE(n["independents"][0]["settable"].get<double>(), 0.510 + 1e-12);
+  EXPECT_FALSE(n.contains("saved_setup_id"));
+
   // An adjustable the vehicle does not have is a usage error, before anything is sent.
   const Outcome bad = remote({"optimize", "--track-id", "1", "--setup-id", "1", "--free", "frame.mass"});
   EXPECT_EQ(bad.code, 1) << bad;
@@ -509,6 +520,9 @@ TEST_F(cli_remote, UsageErrorsExit1) {
   const Outcome no_free = remote({"optimize", "--track-id", "1", "--setup-id", "1"});
   EXPECT_EQ(no_free.code, 1) << no_free;
   EXPECT_NE(no_free.err.find("--free"), std::string::npos) << no_free;
+  // The server's root or its API root, with or without a slash; --server after the command.
+  for (const std::string& url : {server_->url() + "/", server_->url() + "/api/v1", server_->url() + "/api/v1/"})
+    EXPECT_EQ(pitlane({"vehicles", "list", "--server", url}).code, 0) << url;
   // Without a server at all.
   const Outcome no_server = pitlane({"vehicles", "list"});
   EXPECT_EQ(no_server.code, 1) << no_server;
