@@ -68,6 +68,7 @@ void print_optimize_table(const VehicleDescription& base, const json& result);
 struct ServerArgs {
   std::string url;    // --server, or $PITLANE_SERVER
   std::string token;  // --token, or $PITLANE_TOKEN
+  double timeout = 120;  // --timeout: seconds to wait for a reply (an optimisation may queue behind others)
   bool explicit_url = false;  // given on the command line (not only in the environment)
 };
 

@@ -53,6 +53,9 @@ int main(int argc, char** argv) {
                  "pitlane-server to use, e.g. http://127.0.0.1:8080 (default: $PITLANE_SERVER); trim, sweep and "
                  "optimize then run there on stored setups");
   app.add_option("--token", server.token, "bearer token for a server started with --tokens (default: $PITLANE_TOKEN)");
+  app.add_option("--timeout", server.timeout, "seconds to wait for the server's reply")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
 
   std::string vehicle_path, setup_path;
   ConditionArgs cond;

@@ -50,11 +50,12 @@ struct Http {
   std::string body, content_type;
 };
 
-std::string reason(httplib::Error e) {
+std::string reason(httplib::Error e, double timeout) {
   switch (e) {
     case httplib::Error::Connection: return "nothing answers there (connection refused, unknown host or no route)";
     case httplib::Error::ConnectionTimeout: return "the connection timed out";
-    case httplib::Error::Read: return "the reply did not come (the connection broke or timed out)";
+    case httplib::Error::Read:
+      return fmt::format("no reply within {:g} s (--timeout), or the connection broke", timeout);
     case httplib::Error::Write: return "the request could not be sent (the connection broke)";
     case httplib::Error::SSLConnection:
     case httplib::Error::SSLServerVerification: return "the TLS connection failed";
@@ -82,7 +83,8 @@ class Remote {
       return kExitUsage;
     }
     http_->set_connection_timeout(5, 0);
-    http_->set_read_timeout(120, 0);  // an optimisation waits its turn behind others on the server
+    const auto whole = static_cast<time_t>(server_.timeout);
+    http_->set_read_timeout(whole, static_cast<time_t>((server_.timeout - static_cast<double>(whole)) * 1e6));
     http_->set_write_timeout(10, 0);
     http_->set_keep_alive(true);
     if (!server_.token.empty()) http_->set_bearer_token_auth(server_.token);
@@ -117,7 +119,7 @@ class Remote {
     };
     auto res = http_->send(req);
     if (!res) {
-      std::cerr << "pitlane: cannot reach the server at " << url() << ": " << reason(res.error()) << "\n";
+      std::cerr << "pitlane: cannot reach the server at " << url() << ": " << reason(res.error(), server_.timeout) << "\n";
       return std::unexpected(kExitUnreachable);
     }
     return out;

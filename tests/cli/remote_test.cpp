@@ -494,6 +494,29 @@ TEST(cli_remote_unreachable, APortNobodyListensOnExits3NamingTheUrl) {
   }
 }
 
+TEST(cli_remote_unreachable, AServerThatNeverAnswersExits3AfterTheTimeout) {
+  // A socket that listens (the kernel completes the connection) but never reads or answers.
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(listen(fd, 4), 0);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len), 0);
+  const std::string url = "http://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  const auto start = std::chrono::steady_clock::now();
+  const Outcome r = pitlane({"--server", url, "--timeout", "0.5", "tracks", "list"});
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  close(fd);
+  EXPECT_EQ(r.code, 3) << r;
+  EXPECT_NE(r.err.find("cannot reach the server at " + url), std::string::npos) << r;
+  EXPECT_NE(r.err.find("no reply within 0.5 s"), std::string::npos) << r;
+  EXPECT_LT(waited, 5.0);
+  EXPECT_EQ(pitlane({"--server", url, "--timeout", "0", "tracks", "list"}).code, 1);  // not a timeout
+}
+
 TEST_F(cli_remote, UsageErrorsExit1) {
   EXPECT_EQ(remote({"vehicles"}).code, 1);                                   // no action
   EXPECT_EQ(remote({"vehicles", "show"}).code, 1);                           // no id
