@@ -27,6 +27,7 @@ endif()
 add_subdirectory(solver)
 add_subdirectory(storage)
 add_subdirectory(api)
+add_subdirectory(web)
 add_subdirectory(server)
 add_subdirectory(clients/cli)
 

@@ -7,6 +7,7 @@ add_library(pitlane_api
   src/codec.cpp
   src/units.cpp
   src/optimize_json.cpp
+  src/workshop.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/reference.cpp"
 )
 target_include_directories(pitlane_api PUBLIC include)

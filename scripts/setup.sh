@@ -11,9 +11,16 @@ PACKAGES=(
   libeigen3-dev coinor-libipopt-dev libcpp-httplib-dev libssl-dev nlohmann-json3-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libfmt-dev
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
+  chromium
 )
 # clang-14 libfuzzer-14-dev libclang-rt-14-dev: scripts/fuzz.sh (libclang-rt-14-dev holds the
 # sanitizer and libFuzzer runtimes, only recommended by clang-14, and recommends are not installed).
+# chromium: the web page's browser test (web/tests/browser.mjs, driven by playwright-core).
+# nodejs npm: the web page's packages (web/package-lock.json); from Debian only when no npm is on
+# the machine, since a nodesource nodejs (which brings its own npm) conflicts with Debian's npm.
+if ! command -v npm >/dev/null 2>&1; then
+  PACKAGES+=(nodejs npm)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -33,6 +40,14 @@ if ((${#missing[@]})); then
     apt-get update
     apt-get install -y --no-install-recommends "${missing[@]}"
   }
+fi
+
+# The web page's chart library and test driver, exactly as locked; again only when the lock file is
+# newer than what is installed. Nothing is fetched at run time.
+PITLANE_WEB="$PITLANE_ROOT/web"
+if [[ ! -d "$PITLANE_WEB/node_modules" || "$PITLANE_WEB/package-lock.json" -nt "$PITLANE_WEB/node_modules/.package-lock.json" ]]; then
+  echo "pitlane: npm ci in web/"
+  (cd "$PITLANE_WEB" && npm ci --no-audit --no-fund)
 fi
 
 cmake -S "$PITLANE_ROOT" -B "$PITLANE_BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null

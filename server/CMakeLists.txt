@@ -13,4 +13,6 @@ target_link_libraries(pitlane_server_core PUBLIC pitlane_service PkgConfig::HTTP
 
 add_executable(pitlane-server src/main.cpp)
 target_link_libraries(pitlane-server PRIVATE pitlane_server_core CLI11::CLI11)
-target_compile_definitions(pitlane-server PRIVATE PITLANE_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(pitlane-server PRIVATE PITLANE_VERSION="${PROJECT_VERSION}"
+                                                  PITLANE_DEFAULT_WEB_DIR="${PITLANE_WEB_STAGE}")
+add_dependencies(pitlane-server web_stage)

@@ -514,13 +514,13 @@ json condition_to_json(const Condition& c) {
   return j;
 }
 
-json trim_to_json(const TrimResult& t) {
+json trim_to_json(const TrimResult& t, bool with_points) {
   json q = json::object();
   if (t.ok()) {
     const auto& table = quantity_table();
     for (int i = 0; i < kQuantityCount; ++i) q[std::string(table[i].name)] = t.quantities[i];
   }
-  return {{"condition", condition_to_json(t.condition)},
+  json out = {{"condition", condition_to_json(t.condition)},
           {"status", std::string(status_code(t.status))},
           {"message", t.message},
           {"iterations", t.iterations},
@@ -528,6 +528,25 @@ json trim_to_json(const TrimResult& t) {
           {"residual", std::isfinite(t.residual) ? json(t.residual) : json(nullptr)},
           {"quantities", q},
           {"flags", t.flags}};
+  if (with_points && t.ok()) {
+    const TrimPoints& p = t.points;
+    auto v = [](const TrimPoints::P& a) { return json::array({a[0], a[1], a[2]}); };
+    json pts = {{"front_contact", v(p.front_contact)}, {"rear_contact", v(p.rear_contact)}, {"cog", v(p.cog)},
+                {"front_axle", v(p.front_axle)},       {"rear_axle", v(p.rear_axle)},       {"pivot", v(p.pivot)},
+                {"steering_head", v(p.steering_head)}, {"steer_axis", v(p.steer_axis)},     {"pinion", v(p.pinion)},
+                {"chain_rear", v(p.chain_rear)},       {"chain_front", v(p.chain_front)}};
+    if (p.has_shock) {
+      pts["shock_top"] = v(p.shock_top);
+      pts["shock_bottom"] = v(p.shock_bottom);
+    }
+    if (p.has_linkage) {
+      pts["rocker_pivot"] = v(p.rocker_pivot);
+      pts["rod_rocker"] = v(p.rod_rocker);
+      pts["rod_mount"] = v(p.rod_mount);
+    }
+    out["points"] = std::move(pts);
+  }
+  return out;
 }
 
 json error_to_json(const Error& e) {

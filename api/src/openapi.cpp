@@ -184,6 +184,17 @@ json trim_schema() {
   add_property(t, "residual", nullable(number_schema(Unit::none, Check::non_negative, "scaled residual, max norm")), true);
   add_property(t, "quantities", q, true);
   add_property(t, "flags", array_of(string_schema(), "front_bottomed, rear_topped_out, ..."), true);
+  json pts = object_schema(
+      "POST /trim with \"points\": true, when status is ok: key points of the trimmed vehicle in the road frame (x forward, y left, z up "
+      "from the road), each [x, y, z] in m, for drawings; steer_axis is a unit vector, upward. shock_top, shock_bottom "
+      "(the shock's eyes) only for a direct or linkage shock; rocker_pivot, rod_rocker, rod_mount only for a linkage.");
+  for (const char* n : {"front_contact", "rear_contact", "cog", "front_axle", "rear_axle", "pivot", "steering_head", "steer_axis",
+                        "pinion", "chain_rear", "chain_front", "shock_top", "shock_bottom", "rocker_pivot", "rod_rocker", "rod_mount"})
+    add_property(pts, n,
+                 {{"type", "array"}, {"items", {{"type", "number"}, {"x-unit", std::string(n) == "steer_axis" ? "1" : "m"}}},
+                  {"minItems", 3}, {"maxItems", 3}, {"x-unit", std::string(n) == "steer_axis" ? "1" : "m"}},
+                 false);
+  add_property(t, "points", pts, false);
   return t;
 }
 
@@ -304,6 +315,7 @@ json schemas() {
     json req = model_source(object_schema("Trims at a list of conditions (or a track's)."));
     add_property(req, "conditions", array_of(ref("Condition")), false);
     add_property(req, "track_id", id_schema("trim this track's conditions when `conditions` is absent; recorded with the run"), false);
+    add_property(req, "points", {{"type", "boolean"}, {"description", "true: each converged trim also carries its key points (`points`), for drawings"}}, false);
     s["TrimRequest"] = req;
     json res = object_schema();
     add_property(res, "run_id", id_schema(), true);

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "pitlane/api/codec.hpp"
+#include "pitlane/api/workshop.hpp"
 
 namespace pitlane::api {
 
@@ -178,6 +179,15 @@ json optimization_result_to_json(const OptimizationResult& r) {
           {"sensitivities", sens},
           {"iterations", r.iterations},
           {"time", r.time}};
+}
+
+json optimization_result_to_json(const OptimizationResult& r, const VehicleDescription& base) {
+  json out = optimization_result_to_json(r);
+  for (std::size_t k = 0; k < r.independents.size(); ++k) {
+    const auto& i = r.independents[k];
+    out["independents"][k]["workshop"] = workshop(base, r.optimized_vehicle, i.path, i.initial, i.settable);
+  }
+  return out;
 }
 
 }  // namespace pitlane::api

@@ -628,9 +628,15 @@ Outcome Service::trim(std::string_view body) {
   const json& req = *doc;
   if (!req.is_object()) return fail_with(failure(codes::invalid_request, "the request must be a JSON object", {{"", "must be an object"}}));
   Issues issues;
-  check_keys(req, {"vehicle", "vehicle_id", "setup", "setup_id", "setup_mode", "conditions", "track_id"}, "",
+  check_keys(req, {"vehicle", "vehicle_id", "setup", "setup_id", "setup_mode", "conditions", "track_id", "points"}, "",
              codes::invalid_request, issues);
   auto track_id = read_id(req, "track_id", "", codes::invalid_request, issues, false);
+  // "points": true adds each converged trim's key points (for drawings, the web page's).
+  bool with_points = false;
+  if (auto p = req.find("points"); p != req.end()) {
+    if (p->is_boolean()) with_points = p->get<bool>();
+    else issues.add(codes::invalid_request, "/points", "must be true or false, not " + type_name(*p));
+  }
   std::vector<Condition> conditions;
   if (auto cs = req.find("conditions"); cs != req.end()) {
     if (!cs->is_array() || cs->empty()) {
@@ -672,7 +678,7 @@ Outcome Service::trim(std::string_view body) {
   const double duration = seconds_since(start);
 
   json list = json::array();
-  for (const auto& t : trims) list.push_back(trim_to_json(t));
+  for (const auto& t : trims) list.push_back(trim_to_json(t, with_points));
   const std::string status = trims_status(trims);
   storage::RunRow run;
   run.kind = storage::RunKind::trim;
@@ -763,7 +769,7 @@ Outcome Service::optimize(std::string_view body, const Caller& caller, std::opti
     if (e.code == "invalid_request" || e.code == "invalid_vehicle") e.code = codes::invalid_request;
     return fail_with(Failure{e, json::object()});
   }
-  json out = optimization_result_to_json(*result);
+  json out = optimization_result_to_json(*result, (*resolved)->model.description);
 
   storage::RunRow run;
   run.kind = storage::RunKind::optimize;

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 #include <thread>
@@ -67,7 +68,15 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1024));
   app.add_option("--tokens", tokens_path, "tokens file (lines 'NAME ROLE sha256:HEX'): bearer tokens with roles viewer, engineer, admin");
-  app.add_option("--web", web_dir, "directory of static files served at / (the pit-lane page)")->check(CLI::ExistingDirectory);
+#ifdef PITLANE_DEFAULT_WEB_DIR
+  const std::string default_web_dir = PITLANE_DEFAULT_WEB_DIR;
+#else
+  const std::string default_web_dir;
+#endif
+  app.add_option("--web", web_dir,
+                 "directory of static files served at / (default: the pit-lane page staged by the build, " +
+                     (default_web_dir.empty() ? std::string("none") : default_web_dir) + ")")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--max-body", max_body, "largest request body, except POST /import (413 beyond)")->capture_default_str();
   app.add_option("--max-import-body", max_import_body, "largest POST /import body")->capture_default_str();
   app.add_option("--max-json-depth", limits.max_json_depth, "deepest nesting of a JSON body")->capture_default_str()->check(CLI::Range(2, 512));
@@ -137,6 +146,12 @@ int main(int argc, char** argv) {
              " without --tokens: open access is for loopback only (127.0.0.1, ::1). Create a tokens file with "
              "--new-token NAME --role ROLE and start with --tokens FILE.");
     return kExitUsage;
+  }
+  if (web_dir.empty() && !default_web_dir.empty()) {
+    // The page the build staged; a server copied elsewhere without it serves the API alone.
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(std::filesystem::path(default_web_dir) / "index.html", ec)) web_dir = default_web_dir;
+    else log_line("pitlane-server: no web page at " + default_web_dir + " (give --web DIR): serving the API only");
   }
   if (!web_dir.empty()) options.web_dir = web_dir;
 

@@ -53,6 +53,9 @@ struct Outputs {
   T chain_upper{}, chain_lower{}, drive_torque{}, front_brake{}, rear_brake{};
   Vec3<T> chain_t1, chain_t2;  // upper strand tangent points, frame coordinates (x, z in .x, .z)
   Vec3<T> pivot, pinion_world, chain_t1_world, chain_t2_world;
+  // Suspension points in the road frame (see RearGeometry): shock eyes, rocker pivot, rod ends.
+  bool has_shock_points = false, has_linkage_points = false;
+  Vec3<T> shock_top_world, shock_bottom_world, rocker_pivot_world, rod_rocker_world, rod_mount_world;
   T squat_angle{}, caster{}, normal_trail{}, trail{};
   bool linkage_ok = true;
 };
@@ -394,6 +397,16 @@ void equilibrium(const ModelT<S>& m, const Condition& c, const std::array<T, kUn
   o.pivot = origin;
   o.pinion_world = world(Vec3<T>{px, T(0.0), pz});
   o.chain_t1_world = t1u_w;
+  {
+    auto at = [&](const T& x_f, const T& z_f) { return world(Vec3<T>{x_f, T(0.0), z_f}); };
+    o.has_shock_points = rear.has_shock_points;
+    o.has_linkage_points = rear.has_linkage_points;
+    o.shock_top_world = at(rear.shock_top_x, rear.shock_top_z);
+    o.shock_bottom_world = at(rear.shock_bottom_x, rear.shock_bottom_z);
+    o.rocker_pivot_world = at(rear.rocker_pivot_x, rear.rocker_pivot_z);
+    o.rod_rocker_world = at(rear.rod_rocker_x, rear.rod_rocker_z);
+    o.rod_mount_world = at(rear.rod_mount_x, rear.rod_mount_z);
+  }
   {
     // Pinion tangent point: along the strand from the sprocket's tangent point.
     const T len = la::sqrt((px - t1u.x) * (px - t1u.x) + (pz - t1u.z) * (pz - t1u.z) - rs_p * rs_p);

@@ -82,6 +82,11 @@ struct RearGeometry {
   T shock_length;
   T dlength_dangle;  // also the moment on the swingarm about the pivot per newton of shock force
   bool ok = true;    // false when the linkage cannot close
+  // Where the elements are, frame coordinates (x, z), for drawings: the shock's two eyes (not for a
+  // curve-mounted shock), and for a linkage the rocker pivot, the rod's rocker end and its mount.
+  bool has_shock_points = false, has_linkage_points = false;
+  T shock_top_x{}, shock_top_z{}, shock_bottom_x{}, shock_bottom_z{};
+  T rocker_pivot_x{}, rocker_pivot_z{}, rod_rocker_x{}, rod_rocker_z{}, rod_mount_x{}, rod_mount_z{};
 };
 
 template <class T>
@@ -140,6 +145,8 @@ RearGeometry<T> rear_geometry(const ModelT<S>& m, const T& th) {
     const T lx = bx - axf, lz = bz - azf;
     g.shock_length = la::sqrt(lx * lx + lz * lz);
     g.dlength_dangle = (lx * bz - lz * bx) / g.shock_length;
+    g.has_shock_points = true;
+    g.shock_top_x = axf; g.shock_top_z = azf; g.shock_bottom_x = bx; g.shock_bottom_z = bz;
     return g;
   }
   const RearLinkageT<S>& lk = m.description.rear_linkage;
@@ -167,6 +174,10 @@ RearGeometry<T> rear_geometry(const ModelT<S>& m, const T& th) {
   const T sz = kz - rsx * sb + rsz * cb;
   const T lx = sx - axf, lz = sz - azf;
   g.shock_length = la::sqrt(lx * lx + lz * lz);
+  g.has_shock_points = g.has_linkage_points = true;
+  g.shock_top_x = axf; g.shock_top_z = azf; g.shock_bottom_x = sx; g.shock_bottom_z = sz;
+  g.rocker_pivot_x = kx; g.rocker_pivot_z = kz; g.rod_rocker_x = qx; g.rod_rocker_z = qz;
+  g.rod_mount_x = px; g.rod_mount_z = pz;
   const T usx = lx / g.shock_length, usz = lz / g.shock_length;
   // Rod direction from Q to its other end, and its tension per newton of shock force from the
   // rocker's moment balance about its pivot.

@@ -391,6 +391,13 @@ bool fill_quantities(const Model& m, const Condition& c, TrimResult& res) {
   res.points.pinion = pt(o.pinion_world);
   res.points.chain_rear = pt(o.chain_t1_world);
   res.points.chain_front = pt(o.chain_t2_world);
+  res.points.has_shock = o.has_shock_points;
+  res.points.has_linkage = o.has_linkage_points;
+  res.points.shock_top = pt(o.shock_top_world);
+  res.points.shock_bottom = pt(o.shock_bottom_world);
+  res.points.rocker_pivot = pt(o.rocker_pivot_world);
+  res.points.rod_rocker = pt(o.rod_rocker_world);
+  res.points.rod_mount = pt(o.rod_mount_world);
 
   const VehicleDescription& d = m.description;
   res.flags.clear();

@@ -637,6 +637,48 @@ TEST_F(Api, OptimizeAndSaveTheResultAsASetup) {
   expect_problem(b, 422, "invalid_request");
 }
 
+// The web page's needs: a trim's key points on request, and each optimised change in workshop
+// terms (the wording the CLI's table uses too).
+TEST_F(Api, TrimPointsOnRequestAndWorkshopTermsOfAnOptimisation) {
+  auto plain = client_.post("/trim", {{"setup_id", 1}, {"track_id", 1}});
+  ASSERT_EQ(plain.status, 200) << plain;
+  EXPECT_FALSE(plain.doc["trims"][0].contains("points"));
+  auto drawn = client_.post("/trim", {{"setup_id", 1}, {"track_id", 1}, {"points", true}});
+  ASSERT_EQ(drawn.status, 200) << drawn;
+  ASSERT_EQ(drawn.doc["trims"].size(), plain.doc["trims"].size());
+  for (std::size_t n = 0; n < drawn.doc["trims"].size(); ++n) {
+    const json& t = drawn.doc["trims"][n];
+    ASSERT_TRUE(t.contains("points")) << t["condition"];
+    for (const char* k : {"front_contact", "rear_contact", "cog", "front_axle", "rear_axle", "pivot", "steering_head", "steer_axis",
+                          "pinion", "chain_rear", "chain_front", "shock_top", "shock_bottom", "rocker_pivot", "rod_rocker", "rod_mount"})
+      EXPECT_EQ(t["points"][k].size(), 3u) << k;
+    // The same trim as without points.
+    json without = t;
+    without.erase("points");
+    EXPECT_EQ(without, plain.doc["trims"][n]);
+  }
+  auto bad = client_.post("/trim", {{"setup_id", 1}, {"track_id", 1}, {"points", "yes"}});
+  expect_problem(bad, 422, "invalid_request");
+  EXPECT_TRUE(bad.has_pointer("/points")) << bad;
+
+  auto r = client_.post("/tracks/1/optimize",
+                        {{"setup_id", 1},
+                         {"targets", {{{"condition", "braking 60"}, {"quantity", "normal_trail"}, {"value", 0.083}}}},
+                         {"independents", {{{"path", "fork.spring.preload"}, {"min", 0}, {"max", 2000}},
+                                           {{"path", "fork.offset_z"}, {"min", 0.44}, {"max", 0.56}},
+                                           {{"path", "shock.spring.preload"}, {"min", 0}, {"max", 3000}}}}});
+  ASSERT_EQ(r.status, 200) << r;
+  ASSERT_EQ(r.doc["independents"].size(), 3u);
+  for (const auto& i : r.doc["independents"]) {
+    const std::string w = i["workshop"].get<std::string>();
+    const std::string path = i["path"].get<std::string>();
+    const double d = i["settable"].get<double>() - i["initial"].get<double>();
+    if (std::abs(d) < 1e-12) EXPECT_EQ(w, "unchanged") << path;
+    else if (path == "fork.offset_z") EXPECT_NE(w.find(d < 0 ? "higher in the clamps" : "lower in the clamps"), std::string::npos) << w;
+    else EXPECT_NE(w.find(" mm of preload at "), std::string::npos) << path << ": " << w;
+  }
+}
+
 // ---- errors -----------------------------------------------------------------------------------
 
 TEST_F(Api, RoutesMethodsAndIds) {

@@ -41,7 +41,10 @@ Result<VehicleDescription> apply_setup_json(const VehicleDescription& vehicle, c
 Result<Condition> condition_from_json(const json& doc, std::string_view prefix = "");
 json condition_to_json(const Condition& condition);
 
-json trim_to_json(const TrimResult& trim);
+// With `with_points` (POST /trim with "points": true), a converged trim also carries "points": the key points of the trimmed vehicle
+// in the road frame, each [x, y, z] in m (TrimPoints; for drawings), "steer_axis" a unit vector;
+// shock_top/shock_bottom and rocker_pivot/rod_rocker/rod_mount only where the vehicle has them.
+json trim_to_json(const TrimResult& trim, bool with_points = false);
 
 // The error as the body the CLI prints and the server returns (problem+json fields but the HTTP ones).
 json error_to_json(const Error& error);

@@ -15,5 +15,8 @@ Result<OptimizationRequest> optimization_request_from_json(const nlohmann::json&
                                                            const std::vector<std::string>& allowed_extra = {});
 
 nlohmann::json optimization_result_to_json(const OptimizationResult& result);
+// The same, each independent with its change in workshop terms ("workshop": "fork 3.2 mm higher in
+// the clamps", see workshop.hpp) from `base`, the vehicle the optimisation started from.
+nlohmann::json optimization_result_to_json(const OptimizationResult& result, const VehicleDescription& base);
 
 }  // namespace pitlane::api

@@ -82,6 +82,10 @@ struct TrimPoints {
   P steer_axis;  // unit, upward
   P pinion;      // pinion centre
   P chain_rear, chain_front;  // upper strand's tangent points on sprocket and pinion
+  // The rear suspension: the shock's frame and lower eyes (absent for a curve-mounted shock), and
+  // for a rocker-and-rod linkage the rocker pivot, the rod's rocker end and the rod's mount.
+  bool has_shock = false, has_linkage = false;
+  P shock_top{}, shock_bottom{}, rocker_pivot{}, rod_rocker{}, rod_mount{};
 };
 
 struct TrimResult {

@@ -1,0 +1,56 @@
+// The page's one door to pitlane-server's /api/v1: JSON in and out, problem+json errors as ApiError
+// with the server's words and the JSON pointer of each bad field.
+
+const BASE = '/api/v1';
+
+export class ApiError extends Error {
+  constructor(status, problem) {
+    super(problem?.detail || problem?.title || `the server answered ${status}`);
+    this.status = status;
+    this.code = problem?.code ?? 'http_' + status;
+    this.errors = Array.isArray(problem?.errors) ? problem.errors : [];
+    this.problem = problem ?? {};
+  }
+}
+
+async function request(method, path, body) {
+  const init = { method, headers: { Accept: 'application/json' } };
+  if (body !== undefined) {
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(body);
+  }
+  let res;
+  try {
+    res = await fetch(BASE + path, init);
+  } catch (e) {
+    throw new ApiError(0, { detail: `cannot reach the server (${e.message}); is pitlane-server running?` });
+  }
+  const text = await res.text();
+  let doc = null;
+  try {
+    doc = text ? JSON.parse(text) : null;
+  } catch {
+    doc = null;
+  }
+  if (!res.ok) throw new ApiError(res.status, doc ?? { detail: `the server answered ${res.status} ${res.statusText}` });
+  return doc;
+}
+
+export const api = {
+  get: (path) => request('GET', path),
+  post: (path, body) => request('POST', path, body),
+  put: (path, body) => request('PUT', path, body),
+
+  quantities: () => request('GET', '/quantities'),
+  vehicles: () => request('GET', '/vehicles'),
+  setups: (vehicleId) => request('GET', `/vehicles/${vehicleId}/setups`),
+  adjustables: (vehicleId) => request('GET', `/vehicles/${vehicleId}/adjustables`),
+  tracks: () => request('GET', '/tracks'),
+  track: (id) => request('GET', `/tracks/${id}`),
+  setup: (id) => request('GET', `/setups/${id}`),
+  history: (id) => request('GET', `/setups/${id}/history`),
+  diff: (a, b) => request('GET', `/setups/${a}/diff/${b}`),
+  trim: (body) => request('POST', '/trim', body),
+  sweep: (body) => request('POST', '/sweep', body),
+  optimize: (trackId, body) => request('POST', trackId ? `/tracks/${trackId}/optimize` : '/optimize', body),
+};

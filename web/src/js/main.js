@@ -1,0 +1,232 @@
+// The pit-lane page: picks vehicle, setup, comparison setup and track, and hands them to the views
+// (trim table, attitude drawing, sweep plots, optimisation, history and diff).
+
+import { api } from './api.js';
+import { showProblem, clearProblems } from './problems.js';
+import { renderTrimTable } from './trim.js';
+import { drawBike } from './drawing.js';
+import { initSweep } from './sweep.js';
+import { initOptimize } from './optimize.js';
+import { initHistory } from './history.js';
+
+const $ = (id) => document.getElementById(id);
+
+// Everything the views share. Values are SI, as the API gives them.
+export const state = {
+  quantities: new Map(), // name -> {unit, definition}
+  vehicles: [],
+  setups: [],
+  tracks: [],
+  adjustables: [],
+  vehicleId: null,
+  setupId: null,
+  compareId: null,
+  trackId: null,
+  trimsA: null, // trims of the setup at the track's conditions
+  trimsB: null, // of the comparison setup
+  listeners: [],
+};
+
+export function setupById(id) {
+  return state.setups.find((s) => s.id === id) ?? null;
+}
+export function currentTrack() {
+  return state.tracks.find((t) => t.id === state.trackId) ?? null;
+}
+export function onChange(fn) {
+  state.listeners.push(fn);
+}
+function changed(what) {
+  for (const fn of state.listeners) fn(what);
+}
+
+export function setStatus(text) {
+  $('status').textContent = text;
+}
+
+function fillSelect(select, items, label, selected, { none } = {}) {
+  select.replaceChildren();
+  if (none) select.append(new Option(none, ''));
+  for (const it of items) select.append(new Option(label(it), String(it.id)));
+  if (selected !== null && selected !== undefined) select.value = String(selected);
+}
+
+function setupLabel(s) {
+  return `${s.id} · ${s.name}`;
+}
+
+export async function reloadSetups(selectId) {
+  const { setups } = await api.setups(state.vehicleId);
+  state.setups = setups;
+  if (selectId) state.setupId = selectId;
+  if (!setups.some((s) => s.id === state.setupId)) state.setupId = setups[0]?.id ?? null;
+  if (state.compareId && !setups.some((s) => s.id === state.compareId)) state.compareId = null;
+  fillSelect($('setup'), setups, setupLabel, state.setupId);
+  fillSelect($('compare'), setups, setupLabel, state.compareId ?? '', { none: '(none)' });
+  changed('setups');
+}
+
+async function loadVehicle() {
+  const [{ adjustables }] = await Promise.all([api.adjustables(state.vehicleId)]);
+  state.adjustables = adjustables;
+  await reloadSetups();
+  // Compare with the parent by default, else the next setup: a trim table with two columns.
+  const s = setupById(state.setupId);
+  if (!state.compareId && s?.parent_id) state.compareId = s.parent_id;
+  $('compare').value = state.compareId ? String(state.compareId) : '';
+}
+
+// The trims of one setup at the track's conditions (a failed condition is still a row).
+async function trimsOf(setupId, track) {
+  try {
+    const r = await api.trim({ setup_id: setupId, conditions: track.conditions, points: true });
+    return r.trims;
+  } catch (e) {
+    if (e.code === 'no_equilibrium' && Array.isArray(e.problem.trims)) return e.problem.trims;
+    throw e;
+  }
+}
+
+export async function runTrim() {
+  const track = currentTrack();
+  const summary = $('trim-error');
+  clearProblems($('pick'), summary);
+  if (!track || !state.setupId) return;
+  setStatus('trimming…');
+  try {
+    const t0 = performance.now();
+    const [a, b] = await Promise.all([
+      trimsOf(state.setupId, track),
+      state.compareId ? trimsOf(state.compareId, track) : Promise.resolve(null),
+    ]);
+    state.trimsA = a;
+    state.trimsB = b;
+    renderTrim();
+    changed('trim');
+    setStatus(`trimmed ${a.length} conditions${b ? ' for both setups' : ''} in ${Math.round(performance.now() - t0)} ms`);
+  } catch (e) {
+    showProblem(e, {
+      root: $('pick'),
+      summary,
+      what: 'the trim',
+      fieldFor: (p) => ({ '/setup_id': $('setup'), '/track_id': $('track'), '/conditions': $('track') })[p] ?? null,
+    });
+    setStatus('the trim failed');
+  }
+}
+
+function renderTrim() {
+  const rows = document.querySelector('input[name="trim-rows"]:checked').value;
+  renderTrimTable($('trim-table'), {
+    quantities: state.quantities,
+    trimsA: state.trimsA,
+    trimsB: state.trimsB,
+    nameA: setupById(state.setupId)?.name ?? 'setup',
+    nameB: state.compareId ? setupById(state.compareId)?.name ?? 'compare' : null,
+    rows,
+  });
+}
+
+function renderDrawing() {
+  const select = $('drawing-condition');
+  const trims = state.trimsA ?? [];
+  const previous = select.value;
+  select.replaceChildren(...trims.map((t, i) => new Option(t.condition.name || `condition ${i + 1}`, String(i))));
+  const braking = trims.findIndex((t) => t.condition.ax < 0);
+  select.value = trims[previous] ? previous : String(braking >= 0 ? braking : 0);
+  drawSelected();
+}
+
+function drawSelected() {
+  const trims = state.trimsA ?? [];
+  const chosen = trims[Number($('drawing-condition').value)] ?? null;
+  const still = trims.find((t) => t.condition.speed === 0 && t.condition.ax === 0 && t.condition.ay === 0) ?? null;
+  drawBike($('bike'), $('drawing-facts'), {
+    trim: chosen,
+    reference: $('drawing-static').checked ? still : null,
+    quantities: state.quantities,
+  });
+}
+
+function initTabs() {
+  const tabs = [...document.querySelectorAll('[role="tab"]')];
+  const select = (tab, focus) => {
+    for (const t of tabs) {
+      const on = t === tab;
+      t.setAttribute('aria-selected', String(on));
+      t.tabIndex = on ? 0 : -1;
+      $(t.getAttribute('aria-controls')).hidden = !on;
+    }
+    if (focus) tab.focus();
+    changed('tab:' + tab.id);
+  };
+  tabs.forEach((t, i) => {
+    t.addEventListener('click', () => select(t));
+    t.addEventListener('keydown', (e) => {
+      const k = { ArrowRight: 1, ArrowLeft: -1 }[e.key];
+      if (k) select(tabs[(i + k + tabs.length) % tabs.length], true);
+      if (e.key === 'Home') select(tabs[0], true);
+      if (e.key === 'End') select(tabs[tabs.length - 1], true);
+    });
+  });
+}
+
+async function start() {
+  initTabs();
+  if (typeof window.Chart === 'undefined')
+    setStatus('the chart library is missing (run npm ci in web/ and rebuild): the sweep cannot be plotted');
+  try {
+    const [{ quantities }, { vehicles }, { tracks }] = await Promise.all([api.quantities(), api.vehicles(), api.tracks()]);
+    for (const q of quantities) state.quantities.set(q.name, q);
+    state.vehicles = vehicles;
+    state.tracks = tracks;
+    state.vehicleId = vehicles[0]?.id ?? null;
+    state.trackId = tracks[0]?.id ?? null;
+    fillSelect($('vehicle'), vehicles, (v) => `${v.id} · ${v.name}`, state.vehicleId);
+    fillSelect($('track'), tracks, (t) => `${t.id} · ${t.name}`, state.trackId);
+    if (state.vehicleId) await loadVehicle();
+  } catch (e) {
+    showProblem(e, { root: $('pick'), summary: $('trim-error'), what: 'loading the team database' });
+    return;
+  }
+
+  $('vehicle').addEventListener('change', async () => {
+    state.vehicleId = Number($('vehicle').value);
+    state.compareId = null;
+    await loadVehicle();
+    runTrim();
+  });
+  $('setup').addEventListener('change', () => {
+    state.setupId = Number($('setup').value);
+    changed('setup');
+    runTrim();
+  });
+  $('compare').addEventListener('change', () => {
+    state.compareId = $('compare').value ? Number($('compare').value) : null;
+    runTrim();
+  });
+  $('track').addEventListener('change', () => {
+    state.trackId = Number($('track').value);
+    changed('track');
+    runTrim();
+  });
+  $('pick').addEventListener('submit', (e) => {
+    e.preventDefault();
+    runTrim();
+  });
+  document.querySelectorAll('input[name="trim-rows"]').forEach((r) => r.addEventListener('change', renderTrim));
+  $('drawing-condition').addEventListener('change', drawSelected);
+  $('drawing-static').addEventListener('change', drawSelected);
+  onChange((what) => {
+    if (what === 'trim') renderDrawing();
+  });
+
+  initSweep(state);
+  initOptimize(state);
+  initHistory(state);
+  changed('track');
+  await runTrim();
+  document.body.dataset.ready = 'true';
+}
+
+start();

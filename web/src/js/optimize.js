@@ -1,0 +1,276 @@
+// Optimisation at the track's conditions: choose adjustables (with bounds) and targets, run
+// POST /tracks/{id}/optimize, read before -> after with each change in workshop terms (the server's
+// "workshop" strings), and save the settable result as a new setup whose parent is the base.
+
+import { api } from './api.js';
+import { showProblem, clearProblems } from './problems.js';
+import { displayUnit, formatNumber, formatInput, toDisplay, fromDisplay, humanPath } from './units.js';
+import { quantityLabel } from './trim.js';
+import { state as appState, setupById, currentTrack, reloadSetups, runTrim, setStatus } from './main.js';
+
+const $ = (id) => document.getElementById(id);
+
+// Adjustables ticked by default: what a pit crew changes first.
+const DEFAULT_ON = ['fork.spring.preload', 'shock.spring.preload', 'fork.offset_z'];
+
+const STATUS_WORDS = {
+  optimal: 'targets reached',
+  targets_unreachable: 'targets not all reachable: the closest setup',
+  constraints_infeasible: 'the constraints cannot all be met',
+  trim_failed: 'a trim failed',
+  time_limit: 'stopped at the time limit',
+  iteration_limit: 'stopped at the iteration limit',
+};
+
+let last = null; // {request, result, setupId, trackId}
+let rows = { independents: [], targets: [] };
+
+function el(tag, attrs = {}, ...children) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === 'class') e.className = v;
+    else if (k === 'text') e.textContent = v;
+    else if (k === 'checked') e.checked = v;
+    else e.setAttribute(k, v);
+  }
+  e.append(...children);
+  return e;
+}
+
+function numberInput(id, value, label, extra = {}) {
+  return el('input', { id, type: 'number', step: 'any', value: value, 'aria-label': label, class: 'num', ...extra });
+}
+
+function currentValue(adj) {
+  const values = setupById(appState.setupId)?.values ?? {};
+  return values[adj.path] ?? adj.value;
+}
+
+function buildIndependents() {
+  const table = $('opt-independents-table');
+  table.replaceChildren();
+  table.append(el('thead', {}, el('tr', {},
+    el('th', { scope: 'col', text: 'change' }), el('th', { scope: 'col', text: 'adjustable' }),
+    el('th', { scope: 'col', text: 'now' }), el('th', { scope: 'col', text: 'min' }), el('th', { scope: 'col', text: 'max' }),
+    el('th', { scope: 'col', text: 'unit' }))));
+  const body = el('tbody');
+  rows.independents = appState.adjustables.map((a, i) => {
+    const du = displayUnit(a.unit, a.path);
+    const label = a.label || humanPath(a.path);
+    const shown = (v) => formatInput(toDisplay(v, a.unit, a.path));
+    const on = el('input', { type: 'checkbox', id: `opt-ind-${i}`, checked: DEFAULT_ON.includes(a.path), 'data-path': a.path });
+    const min = numberInput(`opt-ind-${i}-min`, shown(a.min), `${label}, lowest [${du.unit}]`);
+    const max = numberInput(`opt-ind-${i}-max`, shown(a.max), `${label}, highest [${du.unit}]`);
+    const grid = a.values ? `catalogue ${a.values.map(shown).join(', ')}` : a.step ? `step ${shown(a.step)}` : 'continuous';
+    const labelCell = el('td', {}, el('label', { for: `opt-ind-${i}`, text: label }), el('span', { class: 'hint', text: grid }));
+    body.append(el('tr', { 'data-path': a.path },
+      el('td', {}, on), labelCell,
+      el('td', { class: 'now', text: shown(currentValue(a)) }),
+      el('td', {}, min), el('td', {}, max), el('td', { class: 'unit', text: du.unit === 'count' ? '' : du.unit })));
+    return { adj: a, on, min, max, labelCell };
+  });
+  table.append(body);
+}
+
+function targetRow(t, i) {
+  const track = currentTrack();
+  const quantityNames = [...appState.quantities.keys()];
+  const q = appState.quantities.get(t.quantity);
+  const unitSpan = el('span', { class: 'unit', text: displayUnit(q?.unit, t.quantity).unit });
+  const on = el('input', { type: 'checkbox', id: `opt-tg-${i}`, checked: true, 'aria-label': 'use this target' });
+  const cond = el('select', { id: `opt-tg-${i}-cond`, 'aria-label': 'condition' });
+  for (const c of track?.conditions ?? []) cond.append(new Option(c.name, c.name));
+  cond.value = t.condition;
+  const qty = el('select', { id: `opt-tg-${i}-qty`, 'aria-label': 'quantity' });
+  for (const n of quantityNames) qty.append(new Option(quantityLabel(n), n));
+  qty.value = t.quantity;
+  const value = numberInput(`opt-tg-${i}-value`, formatInput(toDisplay(t.value, q?.unit, t.quantity)), 'target value');
+  const tol = numberInput(`opt-tg-${i}-tol`, t.tolerance ? formatInput(toDisplay(t.tolerance, q?.unit, t.quantity)) : '', 'tolerance, ±', { placeholder: 'exact' });
+  // The value is shown in the quantity's display unit; a new quantity converts it anew.
+  let shownUnit = q?.unit;
+  qty.addEventListener('change', () => {
+    const nq = appState.quantities.get(qty.value);
+    const si = fromDisplay(Number(value.value), shownUnit, t.quantity);
+    shownUnit = nq?.unit;
+    unitSpan.textContent = displayUnit(nq?.unit, qty.value).unit;
+    if (Number.isFinite(si)) value.value = formatInput(toDisplay(si, nq?.unit, qty.value));
+  });
+  const remove = el('button', { type: 'button', class: 'small', 'aria-label': `remove target ${i + 1}`, text: 'remove' });
+  const tr = el('tr', {}, el('td', {}, on), el('td', {}, cond), el('td', {}, qty), el('td', {}, value), el('td', {}, unitSpan), el('td', {}, tol), el('td', {}, remove));
+  const row = { on, cond, qty, value, tol, tr };
+  remove.addEventListener('click', () => {
+    rows.targets = rows.targets.filter((r) => r !== row);
+    tr.remove();
+  });
+  return row;
+}
+
+function buildTargets() {
+  const table = $('opt-targets-table');
+  table.replaceChildren();
+  table.append(el('thead', {}, el('tr', {},
+    el('th', { scope: 'col', text: 'use' }), el('th', { scope: 'col', text: 'condition' }), el('th', { scope: 'col', text: 'quantity' }),
+    el('th', { scope: 'col', text: 'target' }), el('th', { scope: 'col', text: 'unit' }), el('th', { scope: 'col', text: '± tolerance' }),
+    el('th', { scope: 'col', text: '' }))));
+  const body = el('tbody', { id: 'opt-targets-body' });
+  const targets = currentTrack()?.targets ?? [];
+  rows.targets = targets.map((t, i) => targetRow(t, i));
+  for (const r of rows.targets) body.append(r.tr);
+  table.append(body);
+}
+
+function addTarget() {
+  const track = currentTrack();
+  const c = track?.conditions?.[0]?.name ?? '';
+  const row = targetRow({ condition: c, quantity: 'normal_trail', value: 0.09 }, rows.targets.length + Date.now() % 1000);
+  rows.targets.push(row);
+  $('opt-targets-body').append(row.tr);
+  row.value.focus();
+}
+
+// The request (SI) and, for the error display, which input each pointer names.
+function buildRequest() {
+  const fields = new Map();
+  const independents = [];
+  for (const r of rows.independents) {
+    if (!r.on.checked) continue;
+    const k = independents.length;
+    const { path, unit } = r.adj;
+    independents.push({ path, min: fromDisplay(Number(r.min.value), unit, path), max: fromDisplay(Number(r.max.value), unit, path) });
+    fields.set(`/independents/${k}`, { fields: [r.min, r.max], host: r.labelCell }).set(`/independents/${k}/min`, r.min).set(`/independents/${k}/max`, r.max)
+      .set(`/independents/${k}/path`, r.on);
+  }
+  const targets = [];
+  for (const r of rows.targets) {
+    if (!r.on.checked) continue;
+    const k = targets.length;
+    const q = appState.quantities.get(r.qty.value);
+    const t = { condition: r.cond.value, quantity: r.qty.value, value: fromDisplay(Number(r.value.value), q?.unit, r.qty.value) };
+    if (r.tol.value.trim() !== '') t.tolerance = fromDisplay(Number(r.tol.value), q?.unit, r.qty.value);
+    targets.push(t);
+    fields.set(`/targets/${k}`, r.value).set(`/targets/${k}/value`, r.value).set(`/targets/${k}/condition`, r.cond)
+      .set(`/targets/${k}/quantity`, r.qty).set(`/targets/${k}/tolerance`, r.tol);
+  }
+  fields.set('/independents', $('opt-independents-table')).set('/targets', $('opt-targets-table')).set('/time_limit', $('opt-time'));
+  const request = { setup_id: appState.setupId, independents, targets, time_limit: Number($('opt-time').value) };
+  return { request, fields };
+}
+
+function renderResult(result) {
+  $('optimize-result').hidden = false;
+  const byPath = new Map(appState.adjustables.map((a) => [a.path, a]));
+  $('opt-summary').textContent = `${STATUS_WORDS[result.status] ?? result.status} — ${result.message} ` +
+    `(${result.iterations} iterations, ${formatNumber(result.time * 1000, 0)} ms)`;
+  $('opt-summary').dataset.status = result.status;
+
+  const ch = $('opt-changes');
+  ch.replaceChildren(el('caption', { text: 'What to change' }));
+  ch.append(el('thead', {}, el('tr', {}, ...['adjustable', 'before', 'after', 'change', 'unit', 'in the workshop'].map((s) => el('th', { scope: 'col', text: s })))));
+  const body = el('tbody');
+  for (const i of result.independents) {
+    const a = byPath.get(i.path);
+    const unit = a?.unit ?? '1';
+    const du = displayUnit(unit, i.path);
+    const d = toDisplay(i.settable - i.initial, unit, i.path);
+    const ds = formatNumber(d);
+    const changed = Number(ds) !== 0;
+    body.append(el('tr', { 'data-path': i.path, class: changed ? 'changed' : 'same' },
+      el('th', { scope: 'row', text: a?.label || humanPath(i.path) }),
+      el('td', { text: formatNumber(toDisplay(i.initial, unit, i.path)) }),
+      el('td', { class: 'after', text: formatNumber(toDisplay(i.settable, unit, i.path)) }),
+      el('td', { text: changed ? (d > 0 ? '+' : '') + ds : '0' }),
+      el('td', { class: 'unit', text: du.unit }),
+      el('td', { class: 'workshop', text: i.workshop ?? '' })));
+  }
+  ch.append(body);
+
+  const ms = $('opt-measures');
+  ms.replaceChildren(el('caption', { text: 'Targets and constraints at the track’s conditions' }));
+  ms.append(el('thead', {}, el('tr', {}, ...['quantity', 'condition', 'before', 'after', 'goal', 'unit', ''].map((s) => el('th', { scope: 'col', text: s })))));
+  const mb = el('tbody');
+  const measure = (m, goal) => {
+    const q = appState.quantities.get(m.quantity);
+    const du = displayUnit(q?.unit, m.quantity);
+    const f = (v) => formatNumber(toDisplay(v, q?.unit, m.quantity));
+    mb.append(el('tr', { class: m.satisfied ? 'met' : 'unmet' },
+      el('th', { scope: 'row', text: quantityLabel(m.quantity) }), el('td', { text: m.condition }),
+      el('td', { text: f(m.initial) }), el('td', { class: 'after', text: f(m.achieved) }), el('td', { text: goal(f) }),
+      el('td', { class: 'unit', text: du.unit }), el('td', { class: 'verdict', text: m.satisfied ? 'met' : 'not met' })));
+  };
+  for (const t of result.targets) measure(t, (f) => f(t.value));
+  for (const c of result.constraints) measure(c, (f) => `${c.min !== undefined ? f(c.min) : ''} … ${c.max !== undefined ? f(c.max) : ''}`);
+  ms.append(mb);
+
+  const base = setupById(appState.setupId);
+  $('save-name').value = `${base?.name ?? 'setup'} · ${currentTrack()?.name ?? 'track'} optimised`;
+  $('save-notes').value = `optimised at ${currentTrack()?.name ?? 'the track'}: ${result.message}`;
+  $('save-result').textContent = '';
+  clearProblems($('save-form'), $('save-error'));
+}
+
+async function runOptimize() {
+  const form = $('optimize-form');
+  const summary = $('optimize-error');
+  clearProblems(form, summary);
+  const track = currentTrack();
+  if (!track) return;
+  const { request, fields } = buildRequest();
+  $('run-optimize').disabled = true;
+  setStatus('optimising…');
+  try {
+    const result = await api.optimize(track.id, request);
+    last = { request, result, setupId: appState.setupId, trackId: track.id };
+    renderResult(result);
+    $('optimize-result').scrollIntoView({ block: 'start' });
+    setStatus(`optimised in ${formatNumber(result.time * 1000, 0)} ms`);
+  } catch (e) {
+    $('optimize-result').hidden = true;
+    showProblem(e, { root: form, summary, what: 'the optimisation', fieldFor: (p) => fields.get(p) ?? null });
+    setStatus('the optimisation was refused');
+  } finally {
+    $('run-optimize').disabled = false;
+  }
+}
+
+// The new setup: the base setup's values with the settable independents over them.
+async function save() {
+  const form = $('save-form');
+  const summary = $('save-error');
+  clearProblems(form, summary);
+  if (!last) return;
+  const base = setupById(last.setupId);
+  const values = { ...(base?.values ?? {}) };
+  for (const i of last.result.independents) values[i.path] = i.settable;
+  const body = { name: $('save-name').value.trim(), notes: $('save-notes').value, parent_id: last.setupId, values };
+  try {
+    const saved = await api.post(`/vehicles/${appState.vehicleId}/setups`, body);
+    $('save-result').textContent = `saved as setup ${saved.id} (“${saved.name}”, parent ${saved.parent_id}); it is now the current setup, compared with its parent`;
+    $('save-result').dataset.savedId = String(saved.id);
+    appState.compareId = last.setupId;
+    await reloadSetups(saved.id);
+    await runTrim();
+  } catch (e) {
+    showProblem(e, {
+      root: form, summary, what: 'saving the setup',
+      fieldFor: (p) => ({ '/name': $('save-name'), '/notes': $('save-notes') })[p] ?? (p.startsWith('/values') ? $('save-name') : null),
+    });
+  }
+}
+
+export function initOptimize(state) {
+  $('optimize-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    runOptimize();
+  });
+  $('opt-add-target').addEventListener('click', addTarget);
+  $('save-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    save();
+  });
+  state.listeners.push((what) => {
+    if (what === 'track' || what === 'setups' || what === 'setup') {
+      buildIndependents();
+      if (what === 'track' || rows.targets.length === 0) buildTargets();
+    }
+  });
+}

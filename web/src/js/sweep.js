@@ -1,0 +1,155 @@
+// Sweep plots, as in the seed paper's figures: trim quantities against ax, one line per ay, at one
+// speed (POST /sweep; a point with no equilibrium is a gap in its line). Charts: Chart.js.
+
+import { api } from './api.js';
+import { showProblem, clearProblems } from './problems.js';
+import { G, displayUnit, formatNumber, toDisplay } from './units.js';
+
+export const SWEEP_QUANTITIES = ['front_travel', 'rear_shock_travel', 'wheelbase', 'normal_trail', 'caster', 'squat_angle', 'transfer_angle'];
+const COLOURS = ['#1f4e9c', '#c0392b', '#1e8449', '#b9770e', '#7d3c98', '#117a8b', '#555'];
+
+const $ = (id) => document.getElementById(id);
+const charts = [];
+
+function readNumber(input) {
+  const s = input.value.trim();
+  return s === '' ? NaN : Number(s);
+}
+
+// The request from the form (display units -> SI); local problems with the pointer they concern.
+function buildRequest(state) {
+  const speed = readNumber($('sweep-speed')) / 3.6;
+  const ax = { from: readNumber($('sweep-ax-from')) * G, to: readNumber($('sweep-ax-to')) * G, step: readNumber($('sweep-ax-step')) * G };
+  const ay = { from: readNumber($('sweep-ay-from')) * G, to: readNumber($('sweep-ay-to')) * G, step: readNumber($('sweep-ay-step')) * G };
+  const brake = readNumber($('sweep-brake'));
+  const body = { setup_id: state.setupId, speed, ax, ay, front_brake_share: brake };
+  if (ay.from === ay.to) body.ay = ay.from;
+  return body;
+}
+
+const FIELD = {
+  '/speed': 'sweep-speed', '/ax': 'sweep-ax-from', '/ax/from': 'sweep-ax-from', '/ax/to': 'sweep-ax-to', '/ax/step': 'sweep-ax-step',
+  '/ay': 'sweep-ay-from', '/ay/from': 'sweep-ay-from', '/ay/to': 'sweep-ay-to', '/ay/step': 'sweep-ay-step',
+  '/front_brake_share': 'sweep-brake',
+};
+
+function destroyCharts() {
+  while (charts.length) charts.pop().destroy();
+}
+
+export function plotSweep(container, trims, quantities) {
+  destroyCharts();
+  container.replaceChildren();
+  // Series by ay, points by ax.
+  const byAy = new Map();
+  for (const t of trims) {
+    const key = Math.round(t.condition.ay * 1e6) / 1e6;
+    if (!byAy.has(key)) byAy.set(key, []);
+    byAy.get(key).push(t);
+  }
+  const series = [...byAy.entries()].sort((a, b) => a[0] - b[0]);
+  const axs = trims.map((t) => t.condition.ax / G);
+  const xmin = Math.min(...axs), xmax = Math.max(...axs);
+  for (const name of SWEEP_QUANTITIES) {
+    const q = quantities.get(name);
+    if (!q) continue;
+    const du = displayUnit(q.unit, name);
+    const fig = document.createElement('figure');
+    fig.className = 'chart';
+    fig.dataset.quantity = name;
+    const cap = document.createElement('figcaption');
+    cap.textContent = `${name.replace(/_/g, ' ')} [${du.unit || '–'}]`;
+    const canvas = document.createElement('canvas');
+    canvas.setAttribute('role', 'img');
+    canvas.setAttribute('aria-label', `${name.replace(/_/g, ' ')} against ax, one line per ay`);
+    fig.append(cap, canvas);
+    container.append(fig);
+    if (typeof window.Chart === 'undefined') continue;
+    const datasets = series.map(([ay, rows], i) => ({
+      label: `ay ${formatNumber(ay / G, 2)} g`,
+      data: rows.map((t) => ({ x: t.condition.ax / G, y: t.status === 'ok' ? toDisplay(t.quantities[name], q.unit, name) : null })),
+      borderColor: COLOURS[i % COLOURS.length],
+      backgroundColor: COLOURS[i % COLOURS.length],
+      borderWidth: 1.6,
+      pointRadius: 0,
+      spanGaps: false,
+    }));
+    charts.push(new window.Chart(canvas, {
+      type: 'line',
+      data: { datasets },
+      options: {
+        animation: false,
+        responsive: true,
+        maintainAspectRatio: false,
+        parsing: true,
+        interaction: { mode: 'nearest', intersect: false },
+        scales: {
+          x: { type: 'linear', min: xmin, max: xmax, title: { display: true, text: 'ax [g]  (< 0 braking)' }, ticks: { maxTicksLimit: 8 } },
+          y: { title: { display: true, text: du.unit || '' }, ticks: { maxTicksLimit: 6 } },
+        },
+        plugins: {
+          legend: { display: false },
+          tooltip: { callbacks: { label: (c) => `${c.dataset.label}: ${formatNumber(c.parsed.y)} ${du.unit}` } },
+        },
+      },
+    }));
+  }
+  // One legend for all the plots, in the grid's last cell.
+  const legend = document.createElement('figure');
+  legend.className = 'chart legend';
+  const lc = document.createElement('figcaption');
+  lc.textContent = 'lines: lateral acceleration';
+  const ul = document.createElement('ul');
+  series.forEach(([ay], i) => {
+    const li = document.createElement('li');
+    const sw = document.createElement('span');
+    sw.className = 'swatch';
+    sw.style.background = COLOURS[i % COLOURS.length];
+    li.append(sw, `ay ${formatNumber(ay / G, 2)} g`);
+    ul.append(li);
+  });
+  const speed = trims[0]?.condition.speed ?? 0;
+  const p = document.createElement('p');
+  p.className = 'note';
+  p.textContent = `at ${formatNumber(speed * 3.6, 0)} km/h; a gap is a point without equilibrium (wheelie, stoppie or beyond grip).`;
+  legend.append(lc, ul, p);
+  container.append(legend);
+  container.dataset.series = String(series.length);
+  container.dataset.points = String(trims.length);
+}
+
+export function chartCount() {
+  return charts.length;
+}
+
+export async function runSweep(state) {
+  const form = $('sweep-form');
+  const summary = $('sweep-error');
+  clearProblems(form, summary);
+  const body = buildRequest(state);
+  try {
+    const t0 = performance.now();
+    const { trims } = await api.sweep(body);
+    const failed = trims.filter((t) => t.status !== 'ok').length;
+    plotSweep($('sweep-charts'), trims, state.quantities);
+    $('sweep-note').textContent = `${trims.length} trims in ${Math.round(performance.now() - t0)} ms` +
+      (failed ? `; ${failed} without equilibrium` : '');
+  } catch (e) {
+    showProblem(e, { root: form, summary, what: 'the sweep', fieldFor: (p) => (FIELD[p] ? $(FIELD[p]) : null) });
+  }
+}
+
+export function initSweep(state) {
+  $('sweep-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    runSweep(state);
+  });
+  let done = false;
+  // The first time the tab is shown, sweep with the defaults.
+  state.listeners.push((what) => {
+    if (what === 'tab:tab-sweep' && !done) {
+      done = true;
+      runSweep(state);
+    }
+  });
+}

@@ -1,0 +1,113 @@
+// The trim table: quantities down, the track's conditions across, the setup's value beside the
+// comparison setup's and their difference, in engineering units.
+
+import { displayUnit, formatNumber, toDisplay, describeCondition } from './units.js';
+
+// What a race engineer reads first; "all" adds every other quantity the server gives.
+export const MAIN_QUANTITIES = [
+  'wheelbase', 'caster', 'normal_trail', 'trail', 'squat_angle', 'transfer_angle', 'anti_squat_ratio',
+  'cog_height', 'pitch', 'roll', 'steer', 'front_travel', 'rear_shock_travel', 'rear_wheel_travel',
+  'front_load', 'rear_load', 'front_grip_usage', 'rear_grip_usage', 'front_spring_force', 'rear_spring_force',
+  'chain_tension', 'steering_torque',
+];
+
+export function quantityLabel(name) {
+  return name.replace(/_/g, ' ');
+}
+
+const STATUS_WORDS = {
+  wheelie: 'wheelie',
+  stoppie: 'stoppie',
+  friction_limit: 'beyond grip',
+  invalid_condition: 'invalid',
+  impossible_geometry: 'impossible geometry',
+  no_convergence: 'no solution',
+};
+
+function el(tag, attrs = {}, ...children) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === 'class') e.className = v;
+    else if (k === 'text') e.textContent = v;
+    else e.setAttribute(k, v);
+  }
+  e.append(...children);
+  return e;
+}
+
+function valueCell(trim, name, si, extraClass = '') {
+  if (!trim) return el('td', { class: 'na' + extraClass, text: '—' });
+  if (trim.status !== 'ok') {
+    return el('td', { class: 'failed' + extraClass, title: trim.message, text: STATUS_WORDS[trim.status] ?? trim.status });
+  }
+  const v = trim.quantities[name];
+  return el('td', { class: extraClass.trim(), 'data-quantity': name, text: formatNumber(toDisplay(v, si, name)) });
+}
+
+export function renderTrimTable(table, { quantities, trimsA, trimsB, nameA, nameB, rows }) {
+  table.replaceChildren();
+  if (!trimsA) return;
+  const compare = Array.isArray(trimsB);
+  const names = rows === 'all'
+    ? [...MAIN_QUANTITIES, ...[...quantities.keys()].filter((q) => !MAIN_QUANTITIES.includes(q))]
+    : MAIN_QUANTITIES.filter((q) => quantities.has(q));
+
+  table.append(el('caption', { text: compare ? `${nameA} against ${nameB}` : nameA }));
+  const head = el('thead');
+  const r1 = el('tr', {}, el('th', { scope: 'col', rowspan: compare ? '2' : '1', text: 'quantity [unit]' }));
+  trimsA.forEach((t, i) => {
+    const th = el('th', { scope: 'colgroup', colspan: compare ? '3' : '1', class: 'cond' });
+    th.append(el('span', { class: 'cond-name', text: t.condition.name || `condition ${i + 1}` }),
+      el('span', { class: 'cond-desc', text: describeCondition(t.condition) }));
+    r1.append(th);
+  });
+  head.append(r1);
+  if (compare) {
+    const r2 = el('tr');
+    trimsA.forEach(() => r2.append(
+      el('th', { scope: 'col', class: 'sub', title: nameA, text: 'setup' }),
+      el('th', { scope: 'col', class: 'sub', title: nameB, text: 'compare' }),
+      el('th', { scope: 'col', class: 'sub delta', text: 'Δ' })));
+    head.append(r2);
+  }
+  table.append(head);
+
+  const body = el('tbody');
+  for (const name of names) {
+    const q = quantities.get(name);
+    if (!q) continue;
+    const du = displayUnit(q.unit, name);
+    const tr = el('tr', { 'data-row': name });
+    tr.append(el('th', { scope: 'row', title: q.definition },
+      quantityLabel(name), el('span', { class: 'unit', text: du.unit ? ` [${du.unit}]` : '' })));
+    trimsA.forEach((a, i) => {
+      tr.append(valueCell(a, name, q.unit, compare ? ' a' : ''));
+      if (!compare) return;
+      const b = trimsB[i];
+      tr.append(valueCell(b, name, q.unit, ' b'));
+      if (a?.status === 'ok' && b?.status === 'ok') {
+        const d = toDisplay(b.quantities[name] - a.quantities[name], q.unit, name);
+        const s = formatNumber(d);
+        const zero = Number(s) === 0;
+        tr.append(el('td', { class: 'delta' + (zero ? ' zero' : ''), text: zero ? '0' : (d > 0 ? '+' : '') + s }));
+      } else {
+        tr.append(el('td', { class: 'delta na', text: '' }));
+      }
+    });
+    body.append(tr);
+  }
+  table.append(body);
+
+  // Flags (bottoming, topping out) under the table, per condition.
+  const flagged = [];
+  for (const [who, trims] of [[nameA, trimsA], [nameB, trimsB ?? []]])
+    trims.forEach((t) => {
+      if (t.status !== 'ok') flagged.push(`${who}, ${t.condition.name}: ${t.message}`);
+      else if (t.flags?.length) flagged.push(`${who}, ${t.condition.name}: ${t.flags.map((f) => f.replace(/_/g, ' ')).join(', ')}`);
+    });
+  if (flagged.length) {
+    const foot = el('tfoot');
+    foot.append(el('tr', {}, el('td', { colspan: String(1 + trimsA.length * (compare ? 3 : 1)), class: 'flags', text: flagged.join(' · ') })));
+    table.append(foot);
+  }
+}

@@ -1,0 +1,69 @@
+// Engineering units for the page: the API speaks SI (m, rad, N/m, m/s, m/s^2); people read mm, deg,
+// N/mm, km/h and g. One table, used for every number shown and every number typed.
+
+export const G = 9.80665;
+
+// SI unit symbol (as the API names it) -> display unit and factor (display = SI * factor).
+const BY_SI = {
+  m: { unit: 'mm', factor: 1000 },
+  rad: { unit: 'deg', factor: 180 / Math.PI },
+  'N/m': { unit: 'N/mm', factor: 1e-3 },
+  'N s/m': { unit: 'N s/mm', factor: 1e-3 },
+  Pa: { unit: 'bar', factor: 1e-5 },
+  'm/s': { unit: 'km/h', factor: 3.6 },
+  'm/s^2': { unit: 'g', factor: 1 / G },
+  '1': { unit: '', factor: 1 },
+};
+
+// The display unit of a value of SI unit `si`; `name` (a quantity or parameter) for the ratios
+// shown in percent.
+export function displayUnit(si, name = '') {
+  if (/(grip_usage|slip_ratio)$/.test(name)) return { unit: '%', factor: 100 };
+  return BY_SI[si] ?? { unit: si ?? '', factor: 1 };
+}
+
+export function toDisplay(value, si, name = '') {
+  return value * displayUnit(si, name).factor;
+}
+
+export function fromDisplay(value, si, name = '') {
+  return value / displayUnit(si, name).factor;
+}
+
+// About four significant digits, never "-0.0".
+export function formatNumber(v, digits) {
+  if (v === null || v === undefined || !Number.isFinite(v)) return '—';
+  const a = Math.abs(v);
+  const d = digits ?? (a >= 1000 ? 0 : a >= 100 ? 1 : a >= 10 ? 2 : 3);
+  const s = v.toFixed(d);
+  return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
+}
+
+// A value for an input box or a setting: up to six significant digits, no trailing zeros ("0",
+// "2000", "440", "0.5").
+export function formatInput(v) {
+  if (v === null || v === undefined || !Number.isFinite(v)) return '';
+  const r = Number(v.toPrecision(6));
+  return String(Object.is(r, -0) ? 0 : r);
+}
+
+export function formatDisplay(value, si, name = '', digits) {
+  return formatNumber(toDisplay(value, si, name), digits);
+}
+
+// "wheelbase [mm]"
+export function labelWithUnit(label, si, name = '') {
+  const u = displayUnit(si, name).unit;
+  return u ? `${label} [${u}]` : label;
+}
+
+// A condition in words: "60 m/s → 216 km/h, ax −0.82 g, ay 0.00 g".
+export function describeCondition(c) {
+  const parts = [`${formatNumber(c.speed * 3.6, 0)} km/h`, `ax ${formatNumber(c.ax / G, 2)} g`, `ay ${formatNumber(c.ay / G, 2)} g`];
+  return parts.join(', ');
+}
+
+// Parameter paths as people say them when the adjustable has no label.
+export function humanPath(path) {
+  return path.replace(/[._]/g, ' ');
+}
