@@ -8,7 +8,8 @@ if (($#)); then
   exec "$PITLANE_BUILD/clients/cli/pitlane" "$@"
 fi
 cat <<'HELP'
-pitlane: starting the server. Try, from another terminal:
+pitlane: starting the server. The pit-lane page: http://127.0.0.1:8080/
+Try, from another terminal:
   curl -s http://127.0.0.1:8080/api/v1/health
   curl -s http://127.0.0.1:8080/api/v1/vehicles
   curl -s -X POST http://127.0.0.1:8080/api/v1/trim -H 'Content-Type: application/json' \

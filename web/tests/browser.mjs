@@ -5,8 +5,8 @@
 //
 //   node web/tests/browser.mjs --server build/server/pitlane-server [--web DIR] [--screenshots DIR]
 
-import { spawn } from 'node:child_process';
-import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
+import { spawn, spawnSync } from 'node:child_process';
+import { mkdtempSync, mkdirSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
@@ -40,8 +40,8 @@ const fmt = (v) => {
   return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
 };
 
-function startServer(dir) {
-  const argv = ['--db', path.join(dir, 'web-test.db'), '--port', '0', '--threads', '8'];
+function startServer(db, extra = []) {
+  const argv = ['--db', db, '--port', '0', '--threads', '8', ...extra];
   if (args.web) argv.push('--web', args.web);
   const proc = spawn(SERVER, argv, { stdio: ['ignore', 'ignore', 'pipe'] });
   let log = '';
@@ -73,7 +73,7 @@ async function json(base, method, route, body) {
 const t0 = Date.now();
 const work = mkdtempSync(path.join(tmpdir(), 'pitlane-web-'));
 mkdirSync(SHOTS, { recursive: true });
-const server = await startServer(work);
+const server = await startServer(path.join(work, 'web-test.db'));
 let context;
 try {
   const { base } = server;
@@ -297,6 +297,27 @@ try {
 
   check(consoleErrors.length === 0, 'no console errors', consoleErrors.join(' | '));
   check(outside.length === 0, 'nothing is fetched from outside the server', outside.join(' '));
+
+  // --- a team server (--tokens): the page asks for a token, then works with it ----------------------
+  const made = spawnSync(SERVER, ['--new-token', 'pit', '--role', 'engineer'], { encoding: 'utf8' });
+  const token = /\(engineer\): ([0-9a-f]{64})/.exec(made.stderr)?.[1];
+  writeFileSync(path.join(work, 'tokens.txt'), made.stdout);
+  const team = await startServer(path.join(work, 'team.db'), ['--tokens', path.join(work, 'tokens.txt')]);
+  try {
+    await context.unroute('**/*');
+    const tp = await context.newPage();
+    await tp.goto(team.base + '/');
+    await tp.waitForSelector('#token-form:not([hidden])');
+    check(/401|token|Unauthorized|authori/i.test(await tp.$eval('#trim-error', (e) => e.textContent)), 'without a token the page says so and asks for one');
+    await tp.fill('#token', token ?? '');
+    await tp.click('#token-form button');
+    await tp.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
+    check((await tp.$$('#trim-table td[data-quantity="wheelbase"]')).length === 4, 'with the token the page trims on the team server');
+    await tp.close();
+  } finally {
+    team.proc.kill('SIGTERM');
+    await new Promise((r) => (team.proc.exitCode !== null ? r() : team.proc.on('exit', r)));
+  }
 } catch (e) {
   check(false, 'the test ran to its end', e.stack || String(e));
 } finally {

@@ -1,7 +1,7 @@
 // The pit-lane page: picks vehicle, setup, comparison setup and track, and hands them to the views
 // (trim table, attitude drawing, sweep plots, optimisation, history and diff).
 
-import { api } from './api.js';
+import { api, setToken, hasToken } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
 import { renderTrimTable } from './trim.js';
 import { drawBike } from './drawing.js';
@@ -173,6 +173,11 @@ function initTabs() {
 
 async function start() {
   initTabs();
+  $('token-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    setToken($('token').value.trim());
+    location.reload();
+  });
   if (typeof window.Chart === 'undefined')
     setStatus('the chart library is missing (run npm ci in web/ and rebuild): the sweep cannot be plotted');
   try {
@@ -186,9 +191,16 @@ async function start() {
     fillSelect($('track'), tracks, (t) => `${t.id} · ${t.name}`, state.trackId);
     if (state.vehicleId) await loadVehicle();
   } catch (e) {
-    showProblem(e, { root: $('pick'), summary: $('trim-error'), what: 'loading the team database' });
+    if (e.status === 401 || e.status === 403) {
+      // A team server: ask for a token (kept for this tab's session), then start again.
+      $('token-form').hidden = false;
+      showProblem(e, { root: $('token-form'), summary: $('trim-error'), what: 'reading the team database', fieldFor: () => $('token') });
+    } else {
+      showProblem(e, { root: $('pick'), summary: $('trim-error'), what: 'loading the team database' });
+    }
     return;
   }
+  if (hasToken()) $('token-form').hidden = false;
 
   $('vehicle').addEventListener('change', async () => {
     state.vehicleId = Number($('vehicle').value);

@@ -37,8 +37,18 @@ function el(tag, attrs = {}, ...children) {
   return e;
 }
 
-function numberInput(id, value, label, extra = {}) {
-  return el('input', { id, type: 'number', step: 'any', value: value, 'aria-label': label, class: 'num', ...extra });
+// An input showing `si` in its display unit, rounded for reading; while it is not edited, the
+// request gets the exact SI value back (siOf), so a target of 0.42 rad stays 0.42 rad.
+function numberInput(id, si, unit, name, label, extra = {}) {
+  const shown = si === null || si === undefined ? '' : formatInput(Number(toDisplay(si, unit, name).toPrecision(5)));
+  const input = el('input', { id, type: 'number', step: 'any', value: shown, 'aria-label': label, class: 'num', ...extra });
+  input.dataset.shown = shown;
+  if (shown !== '') input.dataset.si = String(si);
+  return input;
+}
+function siOf(input, unit, name) {
+  if (input.dataset.si !== undefined && input.value === input.dataset.shown) return Number(input.dataset.si);
+  return input.value.trim() === '' ? NaN : fromDisplay(Number(input.value), unit, name);
 }
 
 function currentValue(adj) {
@@ -59,8 +69,8 @@ function buildIndependents() {
     const label = a.label || humanPath(a.path);
     const shown = (v) => formatInput(toDisplay(v, a.unit, a.path));
     const on = el('input', { type: 'checkbox', id: `opt-ind-${i}`, checked: DEFAULT_ON.includes(a.path), 'data-path': a.path });
-    const min = numberInput(`opt-ind-${i}-min`, shown(a.min), `${label}, lowest [${du.unit}]`);
-    const max = numberInput(`opt-ind-${i}-max`, shown(a.max), `${label}, highest [${du.unit}]`);
+    const min = numberInput(`opt-ind-${i}-min`, a.min, a.unit, a.path, `${label}, lowest [${du.unit}]`);
+    const max = numberInput(`opt-ind-${i}-max`, a.max, a.unit, a.path, `${label}, highest [${du.unit}]`);
     const grid = a.values ? `catalogue ${a.values.map(shown).join(', ')}` : a.step ? `step ${shown(a.step)}` : 'continuous';
     const labelCell = el('td', {}, el('label', { for: `opt-ind-${i}`, text: label }), el('span', { class: 'hint', text: grid }));
     body.append(el('tr', { 'data-path': a.path },
@@ -84,16 +94,19 @@ function targetRow(t, i) {
   const qty = el('select', { id: `opt-tg-${i}-qty`, 'aria-label': 'quantity' });
   for (const n of quantityNames) qty.append(new Option(quantityLabel(n), n));
   qty.value = t.quantity;
-  const value = numberInput(`opt-tg-${i}-value`, formatInput(toDisplay(t.value, q?.unit, t.quantity)), 'target value');
-  const tol = numberInput(`opt-tg-${i}-tol`, t.tolerance ? formatInput(toDisplay(t.tolerance, q?.unit, t.quantity)) : '', 'tolerance, ±', { placeholder: 'exact' });
+  const value = numberInput(`opt-tg-${i}-value`, t.value, q?.unit, t.quantity, 'target value');
+  const tol = numberInput(`opt-tg-${i}-tol`, t.tolerance || null, q?.unit, t.quantity, 'tolerance, ±', { placeholder: 'exact' });
   // The value is shown in the quantity's display unit; a new quantity converts it anew.
   let shownUnit = q?.unit;
   qty.addEventListener('change', () => {
     const nq = appState.quantities.get(qty.value);
-    const si = fromDisplay(Number(value.value), shownUnit, t.quantity);
+    const si = siOf(value, shownUnit, t.quantity);
     shownUnit = nq?.unit;
     unitSpan.textContent = displayUnit(nq?.unit, qty.value).unit;
-    if (Number.isFinite(si)) value.value = formatInput(toDisplay(si, nq?.unit, qty.value));
+    if (Number.isFinite(si)) {
+      value.value = value.dataset.shown = formatInput(Number(toDisplay(si, nq?.unit, qty.value).toPrecision(5)));
+      value.dataset.si = String(si);
+    }
   });
   const remove = el('button', { type: 'button', class: 'small', 'aria-label': `remove target ${i + 1}`, text: 'remove' });
   const tr = el('tr', {}, el('td', {}, on), el('td', {}, cond), el('td', {}, qty), el('td', {}, value), el('td', {}, unitSpan), el('td', {}, tol), el('td', {}, remove));
@@ -136,7 +149,7 @@ function buildRequest() {
     if (!r.on.checked) continue;
     const k = independents.length;
     const { path, unit } = r.adj;
-    independents.push({ path, min: fromDisplay(Number(r.min.value), unit, path), max: fromDisplay(Number(r.max.value), unit, path) });
+    independents.push({ path, min: siOf(r.min, unit, path), max: siOf(r.max, unit, path) });
     fields.set(`/independents/${k}`, { fields: [r.min, r.max], host: r.labelCell }).set(`/independents/${k}/min`, r.min).set(`/independents/${k}/max`, r.max)
       .set(`/independents/${k}/path`, r.on);
   }
@@ -145,8 +158,8 @@ function buildRequest() {
     if (!r.on.checked) continue;
     const k = targets.length;
     const q = appState.quantities.get(r.qty.value);
-    const t = { condition: r.cond.value, quantity: r.qty.value, value: fromDisplay(Number(r.value.value), q?.unit, r.qty.value) };
-    if (r.tol.value.trim() !== '') t.tolerance = fromDisplay(Number(r.tol.value), q?.unit, r.qty.value);
+    const t = { condition: r.cond.value, quantity: r.qty.value, value: siOf(r.value, q?.unit, r.qty.value) };
+    if (r.tol.value.trim() !== '') t.tolerance = siOf(r.tol, q?.unit, r.qty.value);
     targets.push(t);
     fields.set(`/targets/${k}`, r.value).set(`/targets/${k}/value`, r.value).set(`/targets/${k}/condition`, r.cond)
       .set(`/targets/${k}/quantity`, r.qty).set(`/targets/${k}/tolerance`, r.tol);
