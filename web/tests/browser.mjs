@@ -115,6 +115,7 @@ try {
   await page.goto(base + '/');
   await page.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
   check(await page.title() !== '', 'the page loads with a title');
+  check(!(await page.isVisible('#token-form')) && !(await page.isVisible('#panel-sweep')), 'an open server asks for no token; hidden views stay hidden');
   const conds = await page.$$eval('#trim-table th.cond .cond-name', (e) => e.map((x) => x.textContent));
   check(conds.length === track.conditions.length && conds.every((c, i) => c === track.conditions[i].name),
     `the trim table has the track's ${track.conditions.length} conditions`, JSON.stringify(conds));

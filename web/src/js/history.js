@@ -76,7 +76,7 @@ async function showDiff() {
         el('td', { text: f(x.from) + (x.from_source === 'vehicle' ? ' (vehicle)' : '') }),
         el('td', { text: f(x.to) + (x.to_source === 'vehicle' ? ' (vehicle)' : '') }),
         el('td', { text: change === null ? '' : (change > 0 ? '+' : '') + formatNumber(change) }),
-        el('td', { class: 'unit', text: du.unit })));
+        el('td', { class: 'unit', text: du.unit === 'count' ? '' : du.unit })));
     }
     if (!d.differences.length) body.append(el('tr', {}, el('td', { colspan: '5', text: 'the two setups set the same values' })));
     table.append(body);

@@ -169,6 +169,16 @@ function buildRequest() {
   return { request, fields };
 }
 
+// The server's workshop wording; where it has none (teeth, rider mass), the setting itself.
+function workshopWords(i, adj, unit, changed) {
+  if (i.workshop) return i.workshop;
+  if (!changed) return 'unchanged';
+  const du = displayUnit(unit, i.path);
+  const f = (v) => formatInput(Number(toDisplay(v, unit, i.path).toPrecision(4)));
+  const what = adj?.label || humanPath(i.path);
+  return `${what}: ${f(i.initial)} → ${f(i.settable)}${du.unit && du.unit !== 'count' ? ' ' + du.unit : ''}`;
+}
+
 function renderResult(result) {
   $('optimize-result').hidden = false;
   const byPath = new Map(appState.adjustables.map((a) => [a.path, a]));
@@ -192,8 +202,8 @@ function renderResult(result) {
       el('td', { text: formatNumber(toDisplay(i.initial, unit, i.path)) }),
       el('td', { class: 'after', text: formatNumber(toDisplay(i.settable, unit, i.path)) }),
       el('td', { text: changed ? (d > 0 ? '+' : '') + ds : '0' }),
-      el('td', { class: 'unit', text: du.unit }),
-      el('td', { class: 'workshop', text: i.workshop ?? '' })));
+      el('td', { class: 'unit', text: du.unit === 'count' ? '' : du.unit }),
+      el('td', { class: 'workshop', text: workshopWords(i, a, unit, changed) })));
   }
   ch.append(body);
 
