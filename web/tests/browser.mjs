@@ -174,6 +174,20 @@ try {
   const drawn = (still.shockLength - braking.shockLength) / still.pxPerMm;
   check(Math.abs(drawn - travel) < 0.2, 'the drawn shock length changes by the shock travel', `drawn ${drawn.toFixed(2)} mm, trim ${travel.toFixed(2)} mm`);
 
+  // In the turn, the bike is drawn upright in its own plane, at true lengths: the drawn shock is its
+  // extended length less its travel, as it is static.
+  const shockLength = (await json(base, 'GET', '/vehicles/1')).vehicle.shock.length * 1000;
+  const turn = track.conditions.findIndex((c) => c.ay !== 0);
+  check(turn >= 0 && Math.abs(apiA[turn].quantities.roll) > 0.3, 'the track has a leaned condition (sanity of the next check)');
+  for (const i of [staticIndex, turn]) {
+    await page.selectOption('#drawing-condition', String(i));
+    const g = await geometry();
+    const expected = shockLength - apiA[i].quantities.rear_shock_travel * 1000;
+    check(Math.abs(g.shockLength / g.pxPerMm - expected) < 0.5, `the shock is drawn at its true length at ${track.conditions[i].name}`,
+      `${(g.shockLength / g.pxPerMm).toFixed(2)} mm drawn, ${expected.toFixed(2)} mm`);
+  }
+  await shot('2b-attitude-turn');
+
   // --- sweep --------------------------------------------------------------------------------------
   await page.click('#tab-sweep');
   await page.waitForFunction(() => document.querySelectorAll('#sweep-charts figure.chart').length >= 7 &&

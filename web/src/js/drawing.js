@@ -47,8 +47,23 @@ function intersect(a, u, b, v) {
 }
 
 // The machine at one trim; `ghost` draws the outline only (the static attitude).
+// In a turn the bike is drawn in its own plane of symmetry: every point turned back about the road's
+// x axis by the roll angle, so that lengths and angles in that plane are true.
+function unleaned(trim) {
+  const r = trim.quantities.roll ?? 0;
+  const c = Math.cos(r), s = Math.sin(r);
+  const out = {};
+  for (const [k, p] of Object.entries(trim.points)) out[k] = [p[0], p[1] * c - p[2] * s, p[2] * c + p[1] * s];
+  if (Math.abs(r) > 1e-9) {
+    // The contact points sit on the crowns' sides, off the plane: the road is drawn through them.
+    const dz = (out.front_contact[2] + out.rear_contact[2]) / 2;
+    for (const [k, p] of Object.entries(out)) if (k !== 'steer_axis') p[2] -= dz;
+  }
+  return out;
+}
+
 function drawMachine(svg, trim, ghost, q) {
-  const pts = trim.points;
+  const pts = unleaned(trim);
   const g = node('g', { class: ghost ? 'ghost' : 'trimmed', id: ghost ? 'bike-static' : 'bike-trimmed' }, svg);
   const fa = xz(pts.front_axle), ra = xz(pts.rear_axle), fc = xz(pts.front_contact), rc = xz(pts.rear_contact);
   const rf = len(sub(fa, fc)), rr = len(sub(ra, rc));
@@ -126,8 +141,11 @@ function drawMachine(svg, trim, ghost, q) {
   const a1 = toPx(add(ground, [0, arcR])), a2 = toPx(add(ground, mul(u, arcR)));
   line(g, toPx(ground), toPx(add(ground, [0, arcR + 0.03])), 'vertical');
   node('path', { d: `M${a1[0].toFixed(2)},${a1[1].toFixed(2)} A${arcR * SCALE},${arcR * SCALE} 0 0,0 ${a2[0].toFixed(2)},${a2[1].toFixed(2)}`, class: 'arc', 'data-part': 'caster-arc' }, g);
-  const casterLbl = toPx(add(ground, [0.025, 0.1]));
-  text(g, casterLbl, `caster ${formatDisplay(casterAngle, 'rad', 'caster', 1)}°`, 'lbl axis-lbl', { 'data-part': 'caster-label' });
+  // Right of the axis where the view has room, else left of it.
+  const room = sx(ground[0]) + 130 < 1000;
+  const casterLbl = toPx(add(ground, [room ? 0.025 : -0.03, 0.1]));
+  text(g, casterLbl, `caster ${formatDisplay(trim.quantities.caster ?? casterAngle, 'rad', 'caster', 1)}°`, 'lbl axis-lbl',
+    { 'data-part': 'caster-label', 'text-anchor': room ? 'start' : 'end' });
   text(g, [sx(fc[0]) - 10, GROUND + 16], `normal trail ${formatDisplay(trim.quantities.normal_trail, 'm', 'normal_trail', 1)} mm`, 'lbl trail-lbl', { 'text-anchor': 'end', 'data-part': 'trail-label' });
 
   // Squat line: rear contact through the crossing of the chain line with the swingarm line.
@@ -196,6 +214,13 @@ function renderFacts(aside, trim, reference, quantities) {
     u.textContent = { m: 'mm', rad: 'deg', N: 'N' }[q.unit] ?? q.unit;
   }
   aside.append(t);
+  const roll = trim.quantities.roll ?? 0;
+  if (Math.abs(roll) > 1e-3) {
+    const lean = document.createElement('p');
+    lean.className = 'note lean';
+    lean.textContent = `Leaned ${formatDisplay(Math.abs(roll), 'rad', 'roll', 1)}° ${roll > 0 ? 'left' : 'right'}: drawn in the bike's own plane (turned upright about the road's x axis), the road through the contact points.`;
+    aside.append(lean);
+  }
   const legend = document.createElement('p');
   legend.className = 'note';
   legend.textContent = `Solid: this condition; faint: the static attitude. Side view in the road frame, to scale (the bar is 100 mm).`;
@@ -205,8 +230,8 @@ function renderFacts(aside, trim, reference, quantities) {
 export function drawBike(svg, aside, { trim, reference, quantities }) {
   [...svg.querySelectorAll(':scope > :not(title)')].forEach((e) => e.remove());
   node('line', { x1: 0, y1: GROUND, x2: 1000, y2: GROUND, class: 'road' }, svg);
-  node('line', { x1: 20, y1: GROUND + 12, x2: 20 + 0.1 * SCALE, y2: GROUND + 12, class: 'scale-bar' }, svg);
-  text(svg, [20 + 0.1 * SCALE + 6, GROUND + 16], '100 mm', 'lbl small');
+  node('line', { x1: 20, y1: 24, x2: 20 + 0.1 * SCALE, y2: 24, class: 'scale-bar' }, svg);
+  text(svg, [20 + 0.1 * SCALE + 6, 28], '100 mm', 'lbl small');
   renderFacts(aside, trim, reference, quantities);
   if (!trim || trim.status !== 'ok' || !trim.points) {
     text(svg, [500, 260], trim ? `no equilibrium: ${trim.message}` : 'trim a setup to draw it', 'lbl empty', { 'text-anchor': 'middle' });

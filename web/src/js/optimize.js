@@ -267,11 +267,11 @@ async function save() {
   const body = { name: $('save-name').value.trim(), notes: $('save-notes').value, parent_id: last.setupId, values };
   try {
     const saved = await api.post(`/vehicles/${appState.vehicleId}/setups`, body);
-    $('save-result').textContent = `saved as setup ${saved.id} (“${saved.name}”, parent ${saved.parent_id}); it is now the current setup, compared with its parent`;
-    $('save-result').dataset.savedId = String(saved.id);
     appState.compareId = last.setupId;
     await reloadSetups(saved.id);
     await runTrim();
+    $('save-result').textContent = `saved as setup ${saved.id} (“${saved.name}”, parent ${saved.parent_id}); it is now the current setup, compared with its parent`;
+    $('save-result').dataset.savedId = String(saved.id);
   } catch (e) {
     showProblem(e, {
       root: form, summary, what: 'saving the setup',
