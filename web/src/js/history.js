@@ -4,7 +4,7 @@
 import { api } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
 import { displayUnit, formatNumber, toDisplay, humanPath } from './units.js';
-import { setupById } from './main.js';
+import { setupById, onChange } from './state.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -102,7 +102,7 @@ export function initHistory(state) {
     e.preventDefault();
     showDiff();
   });
-  state.listeners.push((what) => {
+  onChange((what) => {
     if (what === 'setups' || what === 'setup') fillDiffSelects(state);
     if (what === 'tab:tab-history' || ((what === 'setups' || what === 'setup') && !$('panel-history').hidden)) {
       showHistory(state);

@@ -8,41 +8,9 @@ import { drawBike } from './drawing.js';
 import { initSweep } from './sweep.js';
 import { initOptimize } from './optimize.js';
 import { initHistory } from './history.js';
+import { state, setupById, currentTrack, onChange, changed, setStatus } from './state.js';
 
 const $ = (id) => document.getElementById(id);
-
-// Everything the views share. Values are SI, as the API gives them.
-export const state = {
-  quantities: new Map(), // name -> {unit, definition}
-  vehicles: [],
-  setups: [],
-  tracks: [],
-  adjustables: [],
-  vehicleId: null,
-  setupId: null,
-  compareId: null,
-  trackId: null,
-  trimsA: null, // trims of the setup at the track's conditions
-  trimsB: null, // of the comparison setup
-  listeners: [],
-};
-
-export function setupById(id) {
-  return state.setups.find((s) => s.id === id) ?? null;
-}
-export function currentTrack() {
-  return state.tracks.find((t) => t.id === state.trackId) ?? null;
-}
-export function onChange(fn) {
-  state.listeners.push(fn);
-}
-function changed(what) {
-  for (const fn of state.listeners) fn(what);
-}
-
-export function setStatus(text) {
-  $('status').textContent = text;
-}
 
 function fillSelect(select, items, label, selected, { none } = {}) {
   select.replaceChildren();
@@ -55,7 +23,7 @@ function setupLabel(s) {
   return `${s.id} · ${s.name}`;
 }
 
-export async function reloadSetups(selectId) {
+async function reloadSetups(selectId) {
   const { setups } = await api.setups(state.vehicleId);
   state.setups = setups;
   if (selectId) state.setupId = selectId;
@@ -67,8 +35,7 @@ export async function reloadSetups(selectId) {
 }
 
 async function loadVehicle() {
-  const [{ adjustables }] = await Promise.all([api.adjustables(state.vehicleId)]);
-  state.adjustables = adjustables;
+  state.adjustables = (await api.adjustables(state.vehicleId)).adjustables;
   await reloadSetups();
   // Compare with the parent by default, else the next setup: a trim table with two columns.
   const s = setupById(state.setupId);
@@ -87,7 +54,7 @@ async function trimsOf(setupId, track) {
   }
 }
 
-export async function runTrim() {
+async function runTrim() {
   const track = currentTrack();
   const summary = $('trim-error');
   clearProblems($('pick'), summary);
@@ -234,7 +201,7 @@ async function start() {
   });
 
   initSweep(state);
-  initOptimize(state);
+  initOptimize(state, { reloadSetups, runTrim });
   initHistory(state);
   changed('track');
   await runTrim();

@@ -6,7 +6,10 @@ import { api } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
 import { displayUnit, formatNumber, formatInput, toDisplay, fromDisplay, humanPath } from './units.js';
 import { quantityLabel } from './trim.js';
-import { state as appState, setupById, currentTrack, reloadSetups, runTrim, setStatus } from './main.js';
+import { state as appState, setupById, currentTrack, onChange, setStatus } from './state.js';
+
+// From the page: reload the setups (selecting one) and trim again.
+let page = { reloadSetups: async () => {}, runTrim: async () => {} };
 
 const $ = (id) => document.getElementById(id);
 
@@ -268,8 +271,8 @@ async function save() {
   try {
     const saved = await api.post(`/vehicles/${appState.vehicleId}/setups`, body);
     appState.compareId = last.setupId;
-    await reloadSetups(saved.id);
-    await runTrim();
+    await page.reloadSetups(saved.id);
+    await page.runTrim();
     $('save-result').textContent = `saved as setup ${saved.id} (“${saved.name}”, parent ${saved.parent_id}); it is now the current setup, compared with its parent`;
     $('save-result').dataset.savedId = String(saved.id);
   } catch (e) {
@@ -280,7 +283,8 @@ async function save() {
   }
 }
 
-export function initOptimize(state) {
+export function initOptimize(state, actions) {
+  page = actions;
   $('optimize-form').addEventListener('submit', (e) => {
     e.preventDefault();
     runOptimize();
@@ -290,7 +294,7 @@ export function initOptimize(state) {
     e.preventDefault();
     save();
   });
-  state.listeners.push((what) => {
+  onChange((what) => {
     if (what === 'track' || what === 'setups' || what === 'setup') {
       buildIndependents();
       if (what === 'track' || rows.targets.length === 0) buildTargets();

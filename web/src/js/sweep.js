@@ -4,6 +4,7 @@
 import { api } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
 import { G, displayUnit, formatNumber, toDisplay } from './units.js';
+import { onChange } from './state.js';
 
 export const SWEEP_QUANTITIES = ['front_travel', 'rear_shock_travel', 'wheelbase', 'normal_trail', 'caster', 'squat_angle', 'transfer_angle'];
 const COLOURS = ['#1f4e9c', '#c0392b', '#1e8449', '#b9770e', '#7d3c98', '#117a8b', '#555'];
@@ -146,7 +147,7 @@ export function initSweep(state) {
   });
   let done = false;
   // The first time the tab is shown, sweep with the defaults.
-  state.listeners.push((what) => {
+  onChange((what) => {
     if (what === 'tab:tab-sweep' && !done) {
       done = true;
       runSweep(state);
