@@ -133,7 +133,8 @@ export async function runSweep(state) {
     const { trims } = await api.sweep(body);
     const failed = trims.filter((t) => t.status !== 'ok').length;
     plotSweep($('sweep-charts'), trims, state.quantities);
-    $('sweep-note').textContent = `${trims.length} trims in ${Math.round(performance.now() - t0)} ms` +
+    const setup = state.setups.find((x) => x.id === state.setupId);
+    $('sweep-note').textContent = `setup ${setup ? `${setup.id} · ${setup.name}` : state.setupId}: ${trims.length} trims in ${Math.round(performance.now() - t0)} ms` +
       (failed ? `; ${failed} without equilibrium` : '');
   } catch (e) {
     showProblem(e, { root: form, summary, what: 'the sweep', fieldFor: (p) => (FIELD[p] ? $(FIELD[p]) : null) });
@@ -146,9 +147,11 @@ export function initSweep(state) {
     runSweep(state);
   });
   let done = false;
-  // The first time the tab is shown, sweep with the defaults.
+  // The first time the tab is shown (and after a change of setup), sweep with the form's values.
   onChange((what) => {
-    if (what === 'tab:tab-sweep' && !done) {
+    // Another setup: the plots are of the old one; sweep again when they are (or next) in view.
+    if (what === 'setup' || what === 'setups') done = false;
+    if (!done && (what === 'tab:tab-sweep' || !$('panel-sweep').hidden)) {
       done = true;
       runSweep(state);
     }
