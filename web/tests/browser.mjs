@@ -85,7 +85,7 @@ try {
   const track = await json(base, 'GET', '/tracks/1');
 
   // The page must not be served what it should not be.
-  for (const p of ['/package.json', '/node_modules/chart.js/package.json', '/../CMakeLists.txt'])
+  for (const p of ['/package.json', '/node_modules/chart.js/package.json', '/../CMakeLists.txt', '/Makefile', '/cmake_install.cmake', '/CMakeFiles/'])
     check((await fetch(base + p)).status === 404, `${p} is not served`);
 
   context = await chromium.launchPersistentContext(path.join(work, 'profile'), {
