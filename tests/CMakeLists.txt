@@ -25,6 +25,14 @@ add_test(NAME architecture.dependency_direction
 add_test(NAME architecture.dependency_check_detects_violation
          COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies_test.sh" "${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.sh")
 
+# The pit-lane page in Debian's chromium (playwright-core from web/node_modules) against a real
+# pitlane-server on a free port with a temporary database; screenshots in the build folder.
+add_test(NAME web.browser
+         COMMAND node "${PROJECT_SOURCE_DIR}/web/tests/browser.mjs"
+                 --server $<TARGET_FILE:pitlane-server>
+                 --screenshots "${CMAKE_BINARY_DIR}/web-screenshots")
+set_tests_properties(web.browser PROPERTIES TIMEOUT 120)
+
 # The CLI as a user runs it: real processes.
 add_executable(cli_tests cli/cli_test.cpp)
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
@@ -49,11 +57,3 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
 # The curl examples of server/README.md, run as printed against a real server.
 add_test(NAME server.readme_examples
          COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/server/readme_examples.sh" $<TARGET_FILE:pitlane-server> "${PROJECT_SOURCE_DIR}/server/README.md")
-
-# The pit-lane page in Debian's chromium (playwright-core from web/node_modules) against a real
-# pitlane-server on a free port with a temporary database; screenshots in the build folder.
-add_test(NAME web.browser
-         COMMAND node "${PROJECT_SOURCE_DIR}/web/tests/browser.mjs"
-                 --server $<TARGET_FILE:pitlane-server>
-                 --screenshots "${CMAKE_BINARY_DIR}/web-screenshots")
-set_tests_properties(web.browser PROPERTIES TIMEOUT 120)

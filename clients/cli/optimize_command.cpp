@@ -12,7 +12,6 @@
 #include "pitlane/api/optimize_json.hpp"
 #include "pitlane/api/reference.hpp"
 #include "pitlane/api/units.hpp"
-#include "pitlane/api/workshop.hpp"
 #include "pitlane/solver/optimize.hpp"
 
 namespace pitlane::cli {
@@ -73,6 +72,34 @@ Unit unit_of(VehicleDescription& v, const std::string& path) {
   return Unit::none;
 }
 
+// A change in workshop terms, where the hardware makes it one. Preload as a length: the force over
+// the rate, before (base vehicle) and after (the optimised one, whose rate may have changed too).
+std::string workshop(const VehicleDescription& v, const VehicleDescription& after_v, const std::string& path,
+                     double before, double after) {
+  const double d = after - before;
+  if (std::abs(d) < 1e-12) return "unchanged";
+  auto preload = [&](double k0, double k1) {
+    if (!(k0 > 0 && k1 > 0)) return std::string();
+    const double mm = 1e3 * (after / k1 - before / k0);
+    return k0 == k1 ? fmt::format("{:+.1f} mm of preload at {:.1f} N/mm", mm, k1 * 1e-3)
+                    : fmt::format("{:+.1f} mm of preload ({:.1f} mm on the new {:.1f} N/mm spring)", mm, 1e3 * after / k1,
+                                  k1 * 1e-3);
+  };
+  if (path == "fork.spring.preload") return preload(v.fork.spring.stiffness, after_v.fork.spring.stiffness);
+  if (path == "shock.spring.preload") return preload(v.shock.spring.stiffness, after_v.shock.spring.stiffness);
+  if (path == "fork.spring.stiffness")
+    return fmt::format("fit {:.1f} N/mm springs in each leg ({:.1f} N/mm together)", after * 0.5e-3, after * 1e-3);
+  if (path == "shock.spring.stiffness") return fmt::format("fit a {:.1f} N/mm shock spring", after * 1e-3);
+  if (path == "fork.offset_z")
+    return d < 0 ? fmt::format("fork {:.1f} mm higher in the clamps (legs slid up, front lower)", -1e3 * d)
+                 : fmt::format("fork {:.1f} mm lower in the clamps (front higher)", 1e3 * d);
+  if (path == "fork.offset_x") return fmt::format("{:+.1f} mm of triple-clamp offset", 1e3 * d);
+  if (path == "rear_linkage.rod_length") return fmt::format("rod {:+.1f} mm", 1e3 * d);
+  if (path == "transmission.pinion_x") return fmt::format("pinion {:.1f} mm {}", 1e3 * std::abs(d), d > 0 ? "forward" : "back");
+  if (path == "transmission.pinion_z") return fmt::format("pinion {:.1f} mm {}", 1e3 * std::abs(d), d > 0 ? "up" : "down");
+  return "";
+}
+
 void print_table(VehicleDescription& vehicle, const OptimizationResult& r) {
   fmt::print("status      {} ({} iterations, {:.1f} ms)\n            {}\n", status_code(r.status), r.iterations, r.time * 1e3,
              r.message);
@@ -82,7 +109,7 @@ void print_table(VehicleDescription& vehicle, const OptimizationResult& r) {
     const auto du = api::display_unit(u);
     const std::string label = i.path + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
     fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, api::format_display(i.path, u, i.initial), api::format_display(i.path, u, i.optimized),
-               api::format_display(i.path, u, i.settable), api::workshop(vehicle, r.optimized_vehicle, i.path, i.initial, i.settable));
+               api::format_display(i.path, u, i.settable), workshop(vehicle, r.optimized_vehicle, i.path, i.initial, i.settable));
   }
   auto measures = [&](const char* title, const std::vector<MeasureResult>& ms, bool target) {
     if (ms.empty()) return;
@@ -150,7 +177,7 @@ int run_optimize(const std::string& request_path, bool as_json, bool calibrate, 
     print_error(e, as_json);
     return kExitRefused;
   }
-  if (as_json) std::cout << api::optimization_result_to_json(*result, vehicle->vehicle).dump(2) << "\n";
+  if (as_json) std::cout << api::optimization_result_to_json(*result).dump(2) << "\n";
   else print_table(vehicle->vehicle, *result);
   if (!write_path.empty()) {
     std::ofstream out(write_path, std::ios::binary | std::ios::trunc);
