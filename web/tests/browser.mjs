@@ -126,9 +126,9 @@ try {
   const apiB = (await json(base, 'POST', '/trim', { setup_id: second.id, track_id: 1 })).trims;
   const cells = async (row, cls) => page.$$eval(`#trim-table tr[data-row="${row}"] td.${cls}`, (e) => e.map((x) => x.textContent));
   const wbA = await cells('wheelbase', 'a'), wbB = await cells('wheelbase', 'b');
-  check(wbA.length === 4 && wbA.every((s, i) => s === fmt(apiA[i].quantities.wheelbase * 1000)),
+  check(wbA.length === track.conditions.length && wbA.every((s, i) => s === fmt(apiA[i].quantities.wheelbase * 1000)),
     'wheelbase [mm] of the setup matches the API at every condition', JSON.stringify(wbA));
-  check(wbB.length === 4 && wbB.every((s, i) => s === fmt(apiB[i].quantities.wheelbase * 1000)),
+  check(wbB.length === track.conditions.length && wbB.every((s, i) => s === fmt(apiB[i].quantities.wheelbase * 1000)),
     'the compare column shows the second setup', JSON.stringify(wbB));
   const casterA = await cells('caster', 'a');
   check(casterA.every((s, i) => s === fmt(apiA[i].quantities.caster * 180 / Math.PI)), 'caster is shown in degrees', JSON.stringify(casterA));
@@ -247,14 +247,16 @@ try {
   check(/range/.test(boundError), 'an out-of-range bound is explained in its row', boundError);
   await shot('5-optimize-error');
   await page.fill(`${preloadRow} input[id$="-max"]`, '2000');
-  // Case 1 of the paper: normal trail 0.083 m braking from 60 m/s, with fork preload and position.
-  const targetRows = await page.$$('#opt-targets-body tr');
-  for (let i = 0; i < targetRows.length; i++) {
-    const quantity = await targetRows[i].$eval('select[id$="-qty"]', (s) => s.value);
-    const cond = await targetRows[i].$eval('select[id$="-cond"]', (s) => s.value);
-    const use = quantity === 'normal_trail' && cond === 'braking 60';
-    await (await targetRows[i].$('input[type="checkbox"]')).setChecked(use);
-  }
+  // Like the paper's case 1: 4 mm more normal trail under braking, with fork preload and position.
+  // A target of our own (typed in mm); the track's targets are left out.
+  for (const box of await page.$$('#opt-targets-body input[type="checkbox"]')) await box.setChecked(false);
+  await page.click('#opt-add-target');
+  const brakeName = track.conditions[iBrake].name;
+  const goal = apiA[iBrake].quantities.normal_trail * 1000 + 4;
+  const added = (await page.$$('#opt-targets-body tr')).at(-1);
+  await (await added.$('select[id$="-cond"]')).selectOption(brakeName);
+  await (await added.$('select[id$="-qty"]')).selectOption('normal_trail');
+  await (await added.$('input[id$="-value"]')).fill(goal.toFixed(2));
   for (const p of ['fork.spring.preload', 'fork.offset_z', 'shock.spring.preload'])
     await page.setChecked(`#opt-independents-table tr[data-path="${p}"] input[type="checkbox"]`, p !== 'shock.spring.preload');
   await page.click('#run-optimize');
@@ -268,7 +270,10 @@ try {
   check(/^[+-]\d+\.\d mm of preload at \d+\.\d N\/mm$/.test(preload?.workshop ?? ''), 'the preload change is said in mm at the spring rate', preload?.workshop);
   check(/^fork \d+\.\d mm (higher|lower) in the clamps/.test(clamps?.workshop ?? ''), 'the fork position is said as higher or lower in the clamps', clamps?.workshop);
   const achieved = await page.$eval('#opt-measures tbody tr td.after', (e) => Number(e.textContent));
-  check(Math.abs(achieved - 83.0) < 0.05, 'the normal trail after is the 83 mm target', String(achieved));
+  check(Math.abs(achieved - Number(goal.toFixed(2))) < 0.05, `the normal trail after is the ${goal.toFixed(2)} mm target`, String(achieved));
+  const effects = await page.$$eval('#opt-effects tr[data-row="normal_trail"] td:not(.unit)', (e) => e.map((x) => x.textContent));
+  check(effects.length === track.conditions.length && effects.some((t) => t.includes('→')),
+    'the side effects at every condition are shown before → after', JSON.stringify(effects));
   await shot('6-optimize');
 
   await page.fill('#save-name', 'T1 braking trail (web test)');
@@ -280,7 +285,7 @@ try {
   check(Math.abs(saved.values['fork.offset_z'] * 1000 - Number(clamps.after)) < 0.05 &&
     Math.abs(saved.values['fork.spring.preload'] - Number(preload.after)) < 0.5, 'it holds the settable values shown', JSON.stringify(saved.values));
   const trimSaved = (await json(base, 'POST', '/trim', { setup_id: savedId, track_id: 1 })).trims;
-  check(Math.abs(trimSaved.find((t) => t.condition.name === 'braking 60').quantities.normal_trail - 0.083) < 1e-4,
+  check(Math.abs(trimSaved.find((t) => t.condition.name === brakeName).quantities.normal_trail * 1000 - Number(goal.toFixed(2))) < 0.1,
     'trimmed by the API, the saved setup has the target normal trail');
   check(await page.$eval('#setup', (s) => s.value) === String(savedId), 'the new setup becomes the current one');
 
@@ -327,7 +332,7 @@ try {
     await tp.fill('#token', token ?? '');
     await tp.click('#token-form button');
     await tp.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
-    check((await tp.$$('#trim-table td[data-quantity="wheelbase"]')).length === 4, 'with the token the page trims on the team server');
+    check((await tp.$$('#trim-table td[data-quantity="wheelbase"]')).length === track.conditions.length, 'with the token the page trims on the team server');
     await tp.close();
   } finally {
     team.proc.kill('SIGTERM');

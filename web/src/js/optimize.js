@@ -227,11 +227,46 @@ function renderResult(result) {
   for (const c of result.constraints) measure(c, (f) => `${c.min !== undefined ? f(c.min) : ''} … ${c.max !== undefined ? f(c.max) : ''}`);
   ms.append(mb);
 
+  renderEffects(result);
+
   const base = setupById(appState.setupId);
   $('save-name').value = `${base?.name ?? 'setup'} · ${currentTrack()?.name ?? 'track'} optimised`;
   $('save-notes').value = `optimised at ${currentTrack()?.name ?? 'the track'}: ${result.message}`;
   $('save-result').textContent = '';
   clearProblems($('save-form'), $('save-error'));
+}
+
+// What else the change does: the main trim quantities before -> after at every condition.
+const EFFECTS = ['front_travel', 'rear_shock_travel', 'wheelbase', 'caster', 'normal_trail', 'squat_angle', 'pitch', 'front_load'];
+
+function renderEffects(result) {
+  const table = $('opt-effects');
+  table.replaceChildren(el('caption', { text: 'The trims before → after (settable values) at the track’s conditions' }));
+  const before = result.trims_before ?? [], after = result.trims_after ?? [];
+  const head = el('tr', {}, el('th', { scope: 'col', text: 'quantity' }));
+  for (const t of before) head.append(el('th', { scope: 'col', text: t.condition.name ?? '' }));
+  head.append(el('th', { scope: 'col', text: 'unit' }));
+  table.append(el('thead', {}, head));
+  const body = el('tbody');
+  for (const name of EFFECTS) {
+    const q = appState.quantities.get(name);
+    if (!q) continue;
+    const du = displayUnit(q.unit, name);
+    const tr = el('tr', { 'data-row': name }, el('th', { scope: 'row', text: quantityLabel(name) }));
+    before.forEach((b, i) => {
+      const a = after[i];
+      if (b?.status !== 'ok' || a?.status !== 'ok') {
+        tr.append(el('td', { class: 'failed', text: a?.status === 'ok' ? 'no trim before' : 'no trim after' }));
+        return;
+      }
+      const f = (t) => formatNumber(toDisplay(t.quantities[name], q.unit, name));
+      const same = f(b) === f(a);
+      tr.append(el('td', { class: same ? 'same' : '', text: same ? f(a) : `${f(b)} → ${f(a)}` }));
+    });
+    tr.append(el('td', { class: 'unit', text: du.unit }));
+    body.append(tr);
+  }
+  table.append(body);
 }
 
 async function runOptimize() {
