@@ -139,8 +139,13 @@ try {
   await shot('1-trim');
 
   // --- attitude drawing ---------------------------------------------------------------------------
-  await page.click('#tab-drawing');
+  // From the trim table: "draw" at a braking condition opens the drawing there.
+  const firstBraking = track.conditions.findIndex((c) => c.ax < 0);
+  await page.click(`#trim-table button[data-draw="${firstBraking}"]`);
   await page.waitForSelector('#bike[data-drawn="true"]');
+  check(await page.$eval('#tab-drawing', (t) => t.getAttribute('aria-selected')) === 'true' &&
+    await page.$eval('#bike', (s) => s.dataset.condition) === track.conditions[firstBraking].name,
+    'a condition\'s "draw" button opens the drawing at that condition');
   const parts = ['front-wheel', 'rear-wheel', 'front-contact', 'rear-contact', 'steering-axis', 'normal-trail', 'caster-arc', 'fork',
     'swingarm', 'shock', 'rocker', 'rod', 'chain', 'squat-line', 'transfer-line', 'cog'];
   const present = await page.$$eval('#bike-trimmed [data-part]', (e) => e.map((x) => x.dataset.part));

@@ -115,6 +115,8 @@ function drawSelected() {
   });
 }
 
+let showTab = () => {};
+
 function initTabs() {
   const tabs = [...document.querySelectorAll('[role="tab"]')];
   const select = (tab, focus) => {
@@ -127,6 +129,7 @@ function initTabs() {
     if (focus) tab.focus();
     changed('tab:' + tab.id);
   };
+  showTab = (id) => select($(id));
   tabs.forEach((t, i) => {
     t.addEventListener('click', () => select(t));
     t.addEventListener('keydown', (e) => {
@@ -195,6 +198,15 @@ async function start() {
   });
   document.querySelectorAll('input[name="trim-rows"]').forEach((r) => r.addEventListener('change', renderTrim));
   $('drawing-condition').addEventListener('change', drawSelected);
+  // "draw" in a condition's heading: the bike at that condition.
+  $('trim-table').addEventListener('click', (e) => {
+    const b = e.target.closest('button[data-draw]');
+    if (!b) return;
+    $('drawing-condition').value = b.dataset.draw;
+    drawSelected();
+    showTab('tab-drawing');
+    $('drawing-condition').focus();
+  });
   $('drawing-static').addEventListener('change', drawSelected);
   onChange((what) => {
     if (what === 'trim') renderDrawing();

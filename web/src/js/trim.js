@@ -57,8 +57,11 @@ export function renderTrimTable(table, { quantities, trimsA, trimsB, nameA, name
   const r1 = el('tr', {}, el('th', { scope: 'col', rowspan: compare ? '2' : '1', text: 'quantity [unit]' }));
   trimsA.forEach((t, i) => {
     const th = el('th', { scope: 'colgroup', colspan: compare ? '3' : '1', class: 'cond' });
-    th.append(el('span', { class: 'cond-name', text: t.condition.name || `condition ${i + 1}` }),
-      el('span', { class: 'cond-desc', text: describeCondition(t.condition) }));
+    const name = t.condition.name || `condition ${i + 1}`;
+    th.append(el('span', { class: 'cond-name', text: name }));
+    if (t.status === 'ok')
+      th.append(el('button', { type: 'button', class: 'small draw', 'data-draw': String(i), 'aria-label': `draw the bike at ${name}`, text: 'draw' }));
+    th.append(el('span', { class: 'cond-desc', text: describeCondition(t.condition) }));
     r1.append(th);
   });
   head.append(r1);
@@ -87,7 +90,9 @@ export function renderTrimTable(table, { quantities, trimsA, trimsB, nameA, name
       tr.append(valueCell(b, name, q.unit, ' b'));
       if (a?.status === 'ok' && b?.status === 'ok') {
         const d = toDisplay(b.quantities[name] - a.quantities[name], q.unit, name);
-        const s = formatNumber(d);
+        // One decimal more than the values show (1410 and 1416 mm: +5.7), at most three.
+        const big = Math.abs(toDisplay(Math.max(Math.abs(a.quantities[name]), Math.abs(b.quantities[name])), q.unit, name));
+        const s = formatNumber(d, Math.min(3, (big >= 1000 ? 0 : big >= 100 ? 1 : big >= 10 ? 2 : 3) + 1));
         const zero = Number(s) === 0;
         tr.append(el('td', { class: 'delta' + (zero ? ' zero' : ''), text: zero ? '0' : (d > 0 ? '+' : '') + s }));
       } else {
