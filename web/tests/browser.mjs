@@ -83,6 +83,9 @@ try {
     values: { ...(await json(base, 'GET', '/setups/1')).values, 'fork.spring.preload': 435 },
   });
   const track = await json(base, 'GET', '/tracks/1');
+  // A track with a condition that has no equilibrium: the front wheel lifts.
+  const limits = await json(base, 'POST', '/tracks', {
+    name: 'limits', conditions: [{ name: 'rest', speed: 0, ax: 0, ay: 0 }, { name: 'launch', speed: 20, ax: 15, ay: 0 }] });
 
   // The page must not be served what it should not be.
   for (const p of ['/package.json', '/node_modules/chart.js/package.json', '/../CMakeLists.txt', '/Makefile', '/cmake_install.cmake', '/CMakeFiles/'])
@@ -305,6 +308,17 @@ try {
   check(diffPaths.join(',') === apiDiff.differences.map((d) => d.path).join(',') && diffPaths.includes('fork.offset_z'),
     'the diff lists the changed values', diffPaths.join(','));
   await shot('7-history');
+
+  // --- a condition without equilibrium ---------------------------------------------------------------
+  await page.click('#tab-trim');
+  await page.selectOption('#track', String(limits.id));
+  await page.waitForFunction(() => document.querySelector('#trim-table th.cond .cond-name')?.textContent === 'rest');
+  const launch = await page.$$eval('#trim-table tr[data-row="wheelbase"] td.failed', (e) => e.map((x) => x.textContent));
+  const flags = await page.$eval('#trim-flags', (e) => e.textContent).catch(() => '');
+  check(launch.length >= 1 && launch.every((t) => t === 'wheelie') && /launch: .*front/i.test(flags),
+    'a condition without equilibrium says why, in words (wheelie, where the limit lies)', `${JSON.stringify(launch)} ${flags}`);
+  await shot('8-trim-wheelie');
+  await page.selectOption('#track', '1');
 
   // --- keyboard and labels ------------------------------------------------------------------------
   await page.focus('#tab-history');

@@ -84,7 +84,7 @@ async function runTrim() {
 
 function renderTrim() {
   const rows = document.querySelector('input[name="trim-rows"]:checked').value;
-  renderTrimTable($('trim-table'), {
+  const notes = renderTrimTable($('trim-table'), {
     quantities: state.quantities,
     trimsA: state.trimsA,
     trimsB: state.trimsB,
@@ -92,6 +92,7 @@ function renderTrim() {
     nameB: state.compareId ? setupById(state.compareId)?.name ?? 'compare' : null,
     rows,
   });
+  $('trim-flags').replaceChildren(...notes.map((n) => Object.assign(document.createElement('li'), { textContent: n })));
 }
 
 function renderDrawing() {

@@ -46,7 +46,7 @@ function valueCell(trim, name, si, extraClass = '') {
 
 export function renderTrimTable(table, { quantities, trimsA, trimsB, nameA, nameB, rows }) {
   table.replaceChildren();
-  if (!trimsA) return;
+  if (!trimsA) return [];
   const compare = Array.isArray(trimsB);
   const names = rows === 'all'
     ? [...MAIN_QUANTITIES, ...[...quantities.keys()].filter((q) => !MAIN_QUANTITIES.includes(q))]
@@ -103,16 +103,12 @@ export function renderTrimTable(table, { quantities, trimsA, trimsB, nameA, name
   }
   table.append(body);
 
-  // Flags (bottoming, topping out) under the table, per condition.
+  // Flags (bottoming, topping out) and failures, per condition, for the list under the table.
   const flagged = [];
   for (const [who, trims] of [[nameA, trimsA], [nameB, trimsB ?? []]])
     trims.forEach((t) => {
       if (t.status !== 'ok') flagged.push(`${who}, ${t.condition.name}: ${t.message}`);
       else if (t.flags?.length) flagged.push(`${who}, ${t.condition.name}: ${t.flags.map((f) => f.replace(/_/g, ' ')).join(', ')}`);
     });
-  if (flagged.length) {
-    const foot = el('tfoot');
-    foot.append(el('tr', {}, el('td', { colspan: String(1 + trimsA.length * (compare ? 3 : 1)), class: 'flags', text: flagged.join(' · ') })));
-    table.append(foot);
-  }
+  return flagged;
 }
