@@ -112,7 +112,7 @@ try {
     if (m.type() === 'error' && !/status of 4\d\d/.test(m.text())) consoleErrors.push(m.text());
   });
   page.on('pageerror', (e) => consoleErrors.push(e.message));
-  const shot = (name) => page.screenshot({ path: path.join(SHOTS, `${name}.png`), fullPage: false });
+  const shot = (name, fullPage = false) => page.screenshot({ path: path.join(SHOTS, `${name}.png`), fullPage });
 
   // --- load and trim ------------------------------------------------------------------------------
   await page.goto(base + '/');
@@ -317,7 +317,7 @@ try {
   const flags = await page.$eval('#trim-flags', (e) => e.textContent).catch(() => '');
   check(launch.length >= 1 && launch.every((t) => t === 'wheelie') && /launch: .*front/i.test(flags),
     'a condition without equilibrium says why, in words (wheelie, where the limit lies)', `${JSON.stringify(launch)} ${flags}`);
-  await shot('8-trim-wheelie');
+  await shot('8-trim-wheelie', true);
   await page.selectOption('#track', '1');
 
   // --- keyboard and labels ------------------------------------------------------------------------
