@@ -229,7 +229,7 @@ function renderFacts(aside, trim, reference, quantities) {
 
 export function drawBike(svg, aside, { trim, reference, quantities }) {
   [...svg.querySelectorAll(':scope > :not(title)')].forEach((e) => e.remove());
-  node('line', { x1: 0, y1: GROUND, x2: 1000, y2: GROUND, class: 'road' }, svg);
+  node('line', { x1: -1000, y1: GROUND, x2: 2000, y2: GROUND, class: 'road' }, svg);
   node('line', { x1: 20, y1: 24, x2: 20 + 0.1 * SCALE, y2: 24, class: 'scale-bar' }, svg);
   text(svg, [20 + 0.1 * SCALE + 6, 28], '100 mm', 'lbl small');
   renderFacts(aside, trim, reference, quantities);

@@ -131,10 +131,11 @@ export async function runSweep(state) {
   try {
     const t0 = performance.now();
     const { trims } = await api.sweep(body);
+    const t1 = performance.now();
     const failed = trims.filter((t) => t.status !== 'ok').length;
     plotSweep($('sweep-charts'), trims, state.quantities);
     const setup = state.setups.find((x) => x.id === state.setupId);
-    $('sweep-note').textContent = `setup ${setup ? `${setup.id} · ${setup.name}` : state.setupId}: ${trims.length} trims in ${Math.round(performance.now() - t0)} ms` +
+    $('sweep-note').textContent = `setup ${setup ? `${setup.id} · ${setup.name}` : state.setupId}: ${trims.length} trims in ${Math.round(t1 - t0)} ms, plotted in ${Math.round(performance.now() - t1)} ms` +
       (failed ? `; ${failed} without equilibrium` : '');
   } catch (e) {
     showProblem(e, { root: form, summary, what: 'the sweep', fieldFor: (p) => (FIELD[p] ? $(FIELD[p]) : null) });
