@@ -6,10 +6,18 @@
 //   node web/tests/browser.mjs --server build/server/pitlane-server [--web DIR] [--screenshots DIR]
 
 import { spawn, spawnSync } from 'node:child_process';
-import { mkdtempSync, mkdirSync, rmSync, writeFileSync } from 'node:fs';
+import { existsSync, mkdtempSync, mkdirSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
-import { chromium } from 'playwright-core';
+
+// Said plainly when the machine lacks what the test needs (scripts/setup.sh installs both).
+let chromium;
+try {
+  ({ chromium } = await import('playwright-core'));
+} catch (e) {
+  console.error(`web.browser: playwright-core is missing (run npm ci in web/): ${e.message}`);
+  process.exit(1);
+}
 
 const args = Object.fromEntries(
   process.argv.slice(2).reduce((acc, a, i, all) => (a.startsWith('--') ? [...acc, [a.slice(2), all[i + 1]]] : acc), []));
@@ -19,6 +27,10 @@ const CHROMIUM = process.env.PITLANE_CHROMIUM ?? '/usr/bin/chromium';
 if (!SERVER) {
   console.error('usage: browser.mjs --server PATH [--web DIR] [--screenshots DIR]');
   process.exit(2);
+}
+if (!existsSync(CHROMIUM)) {
+  console.error(`web.browser: no browser at ${CHROMIUM} (apt-get install chromium, or set PITLANE_CHROMIUM)`);
+  process.exit(1);
 }
 
 let passed = 0;
