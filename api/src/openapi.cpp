@@ -184,6 +184,17 @@ json trim_schema() {
   add_property(t, "residual", nullable(number_schema(Unit::none, Check::non_negative, "scaled residual, max norm")), true);
   add_property(t, "quantities", q, true);
   add_property(t, "flags", array_of(string_schema(), "front_bottomed, rear_topped_out, ..."), true);
+  json pts = object_schema(
+      "POST /trim with \"points\": true, when status is ok: key points of the trimmed vehicle in the road frame (x forward, y left, z up "
+      "from the road), each [x, y, z] in m, for drawings; steer_axis is a unit vector, upward. shock_top, shock_bottom "
+      "(the shock's eyes) only for a direct or linkage shock; rocker_pivot, rod_rocker, rod_mount only for a linkage.");
+  for (const char* n : {"front_contact", "rear_contact", "cog", "front_axle", "rear_axle", "pivot", "steering_head", "steer_axis",
+                        "pinion", "chain_rear", "chain_front", "shock_top", "shock_bottom", "rocker_pivot", "rod_rocker", "rod_mount"})
+    add_property(pts, n,
+                 {{"type", "array"}, {"items", {{"type", "number"}, {"x-unit", std::string(n) == "steer_axis" ? "1" : "m"}}},
+                  {"minItems", 3}, {"maxItems", 3}, {"x-unit", std::string(n) == "steer_axis" ? "1" : "m"}},
+                 false);
+  add_property(t, "points", pts, false);
   return t;
 }
 
@@ -304,6 +315,7 @@ json schemas() {
     json req = model_source(object_schema("Trims at a list of conditions (or a track's)."));
     add_property(req, "conditions", array_of(ref("Condition")), false);
     add_property(req, "track_id", id_schema("trim this track's conditions when `conditions` is absent; recorded with the run"), false);
+    add_property(req, "points", {{"type", "boolean"}, {"description", "true: each converged trim also carries its key points (`points`), for drawings"}}, false);
     s["TrimRequest"] = req;
     json res = object_schema();
     add_property(res, "run_id", id_schema(), true);
@@ -445,10 +457,10 @@ const std::vector<Route>& routes() {
       {"get", "/tracks/{id}", "A track", "viewer", "", "Track", 200, {401, 403, 404}},
       {"put", "/tracks/{id}", "Replace a track (naming the version read)", "engineer", "Track", "Track", 200, {400, 401, 403, 404, 409, 413, 415, 422, 428}},
       {"delete", "/tracks/{id}", "Delete a track", "admin", "", "", 200, {401, 403, 404, 409}},
-      {"post", "/tracks/{id}/optimize", "Optimise a setup for a track's conditions, targets and constraints (save_as needs the engineer role)", "viewer", "", "", 200, {400, 401, 403, 404, 413, 415, 422}},
+      {"post", "/tracks/{id}/optimize", "Optimise a setup for a track's conditions, targets and constraints (save_as needs the engineer role); each independent of the result says its change in workshop terms (`workshop`)", "viewer", "", "", 200, {400, 401, 403, 404, 413, 415, 422}},
       {"post", "/trim", "Trims at conditions; recorded as a run", "viewer", "TrimRequest", "TrimResponse", 200, {400, 401, 403, 413, 415, 422}},
       {"post", "/sweep", "A grid of trims (JSON, or CSV with Accept: text/csv); recorded as a run", "viewer", "SweepRequest", "csv-or-json", 200, {400, 401, 403, 406, 413, 415, 422}},
-      {"post", "/optimize", "Optimise a setup: the CLI's request with vehicle_id/setup_id, optional save_as (engineer role)", "viewer", "", "", 200, {400, 401, 403, 413, 415, 422}},
+      {"post", "/optimize", "Optimise a setup: the CLI's request with vehicle_id/setup_id, optional save_as (engineer role); each independent of the result says its change in workshop terms (`workshop`)", "viewer", "", "", 200, {400, 401, 403, 413, 415, 422}},
       {"get", "/runs", "The runs, newest first (limit, before, kind, vehicle_id, setup_id, track_id)", "viewer", "", "", 200, {400, 401, 403}},
       {"get", "/runs/{id}", "A run with its request and result", "viewer", "", "Run", 200, {401, 403, 404}},
       {"get", "/export", "The whole database as one document", "viewer", "", "Export", 200, {401, 403}},
