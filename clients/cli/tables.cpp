@@ -8,6 +8,7 @@
 
 #include "cli.hpp"
 #include "pitlane/api/units.hpp"
+#include "pitlane/api/workshop.hpp"
 
 namespace pitlane::cli {
 
@@ -109,34 +110,6 @@ Unit unit_of(VehicleDescription& v, const std::string& path) {
   return Unit::none;
 }
 
-// A change in workshop terms, where the hardware makes it one. Preload as a length: the force over
-// the rate, before (base vehicle) and after (the optimised one, whose rate may have changed too).
-std::string workshop(const VehicleDescription& v, const VehicleDescription& after_v, const std::string& path,
-                     double before, double after) {
-  const double d = after - before;
-  if (std::abs(d) < 1e-12) return "unchanged";
-  auto preload = [&](double k0, double k1) {
-    if (!(k0 > 0 && k1 > 0)) return std::string();
-    const double mm = 1e3 * (after / k1 - before / k0);
-    return k0 == k1 ? fmt::format("{:+.1f} mm of preload at {:.1f} N/mm", mm, k1 * 1e-3)
-                    : fmt::format("{:+.1f} mm of preload ({:.1f} mm on the new {:.1f} N/mm spring)", mm, 1e3 * after / k1,
-                                  k1 * 1e-3);
-  };
-  if (path == "fork.spring.preload") return preload(v.fork.spring.stiffness, after_v.fork.spring.stiffness);
-  if (path == "shock.spring.preload") return preload(v.shock.spring.stiffness, after_v.shock.spring.stiffness);
-  if (path == "fork.spring.stiffness")
-    return fmt::format("fit {:.1f} N/mm springs in each leg ({:.1f} N/mm together)", after * 0.5e-3, after * 1e-3);
-  if (path == "shock.spring.stiffness") return fmt::format("fit a {:.1f} N/mm shock spring", after * 1e-3);
-  if (path == "fork.offset_z")
-    return d < 0 ? fmt::format("fork {:.1f} mm higher in the clamps (legs slid up, front lower)", -1e3 * d)
-                 : fmt::format("fork {:.1f} mm lower in the clamps (front higher)", 1e3 * d);
-  if (path == "fork.offset_x") return fmt::format("{:+.1f} mm of triple-clamp offset", 1e3 * d);
-  if (path == "rear_linkage.rod_length") return fmt::format("rod {:+.1f} mm", 1e3 * d);
-  if (path == "transmission.pinion_x") return fmt::format("pinion {:.1f} mm {}", 1e3 * std::abs(d), d > 0 ? "forward" : "back");
-  if (path == "transmission.pinion_z") return fmt::format("pinion {:.1f} mm {}", 1e3 * std::abs(d), d > 0 ? "up" : "down");
-  return "";
-}
-
 const json& array_of(const json& r, const char* key) {
   static const json empty = json::array();
   auto it = r.find(key);
@@ -161,7 +134,7 @@ void print_optimize_table(const VehicleDescription& base, const json& r) {
     const std::string label = path + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
     fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, api::format_display(path, u, number(i, "initial")),
                api::format_display(path, u, number(i, "optimized")), api::format_display(path, u, number(i, "settable")),
-               workshop(vehicle, after, path, number(i, "initial"), number(i, "settable")));
+               api::workshop(vehicle, after, path, number(i, "initial"), number(i, "settable")));
   }
   auto measures = [&](const char* title, const json& ms, bool target) {
     if (ms.empty()) return;

@@ -99,9 +99,10 @@ TEST(api_workshop, preload_as_a_length_and_fork_position_in_the_clamps) {
   EXPECT_EQ(api::workshop(v, v, "shock.spring.stiffness", 95000.0, 100000.0), "fit a 100.0 N/mm shock spring");
   EXPECT_EQ(api::workshop(v, v, "shock.spring.preload", 997.0, 997.0), "unchanged");
   // A new spring: the preload length is on the new rate.
-  VehicleDescription stiffer = v;
-  stiffer.shock.spring.stiffness = 100000.0;
-  EXPECT_EQ(api::workshop(v, stiffer, "shock.spring.preload", 950.0, 1000.0),
+  VehicleDescription soft = v, stiffer = v;
+  soft.shock.spring.stiffness = 95000.0;  // 950 N on it: 10.0 mm
+  stiffer.shock.spring.stiffness = 100000.0;  // 1000 N on it: 10.0 mm too
+  EXPECT_EQ(api::workshop(soft, stiffer, "shock.spring.preload", 950.0, 1000.0),
             "+0.0 mm of preload (10.0 mm on the new 100.0 N/mm spring)");
   EXPECT_EQ(api::workshop(v, v, "rider.mass", 72.0, 75.0), "");
 }
