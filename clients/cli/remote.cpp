@@ -351,20 +351,29 @@ int remote_sweep(const ServerArgs& server, const StoredIds& ids, const Condition
   return kExitOk;
 }
 
+namespace {
+// A JSON object from a file, or nothing with the reason printed ("'F': a setup must be a JSON object").
+std::optional<json> read_object_file(const std::string& path, const char* what) {
+  auto text = read_file(path);
+  if (!text) {
+    print_error(text.error(), false);
+    return std::nullopt;
+  }
+  auto doc = api::parse_json(*text);
+  if (!doc || !doc->is_object()) {
+    std::cerr << "pitlane: '" << path << "': " << (doc ? std::string(what) + " must be a JSON object" : doc.error().message)
+              << "\n";
+    return std::nullopt;
+  }
+  return *doc;
+}
+}  // namespace
+
 int remote_optimize(const ServerArgs& server, const StoredIds& ids, const RemoteOptimizeArgs& args, bool as_json) {
   json body = json::object();
   if (!args.request_path.empty()) {
-    auto text = read_file(args.request_path);
-    if (!text) {
-      print_error(text.error(), false);
-      return kExitUsage;
-    }
-    auto doc = api::parse_json(*text);
-    if (!doc || !doc->is_object()) {
-      std::cerr << "pitlane: '" << args.request_path << "': "
-                << (doc ? std::string("an optimisation request must be a JSON object") : doc.error().message) << "\n";
-      return kExitUsage;
-    }
+    auto doc = read_object_file(args.request_path, "an optimisation request");
+    if (!doc) return kExitUsage;
     body = *doc;
   }
   Remote remote(server, as_json);
@@ -581,17 +590,8 @@ int ObjectCommands::run(const ServerArgs& server) {
     if (kind == Kind::setups) {
       json doc = json::object();
       if (!s.file.empty()) {
-        auto text = read_file(s.file);
-        if (!text) {
-          print_error(text.error(), false);
-          return kExitUsage;
-        }
-        auto parsed = api::parse_json(*text);
-        if (!parsed || !parsed->is_object()) {
-          std::cerr << "pitlane: '" << s.file << "': "
-                    << (parsed ? std::string("a setup must be a JSON object") : parsed.error().message) << "\n";
-          return kExitUsage;
-        }
+        auto parsed = read_object_file(s.file, "a setup");
+        if (!parsed) return kExitUsage;
         doc = *parsed;
         // A plain {path: number} file, as the in-process --setup takes, is the values.
         if (!doc.contains("values") && !doc.contains("name")) doc = json{{"values", doc}};

@@ -471,17 +471,26 @@ TEST_F(cli_remote, AServerWithTokensRefusesNoOrAWrongTokenWith401) {
   EXPECT_EQ(late.code, 0) << late;
 }
 
-TEST(cli_remote_unreachable, APortNobodyListensOnExits3NamingTheUrl) {
-  // A port that was free a moment ago: bind, read it, close.
+// A TCP socket bound to a free loopback port (listening if asked): {fd, port}, fd -1 on failure.
+std::pair<int, int> loopback_socket(bool listening) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  ASSERT_GE(fd, 0);
+  if (fd < 0) return {-1, 0};
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
   socklen_t len = sizeof a;
-  ASSERT_EQ(getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len), 0);
-  const int port = ntohs(a.sin_port);
+  if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || (listening && listen(fd, 4) != 0) ||
+      getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    close(fd);
+    return {-1, 0};
+  }
+  return {fd, ntohs(a.sin_port)};
+}
+
+TEST(cli_remote_unreachable, APortNobodyListensOnExits3NamingTheUrl) {
+  // A port that was free a moment ago: bind, read it, close.
+  const auto [fd, port] = loopback_socket(false);
+  ASSERT_GE(fd, 0);
   close(fd);
   const std::string url = "http://127.0.0.1:" + std::to_string(port);
   for (const std::vector<std::string>& args : {std::vector<std::string>{"vehicles", "list"},
@@ -496,16 +505,9 @@ TEST(cli_remote_unreachable, APortNobodyListensOnExits3NamingTheUrl) {
 
 TEST(cli_remote_unreachable, AServerThatNeverAnswersExits3AfterTheTimeout) {
   // A socket that listens (the kernel completes the connection) but never reads or answers.
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  const auto [fd, port] = loopback_socket(true);
   ASSERT_GE(fd, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  ASSERT_EQ(listen(fd, 4), 0);
-  socklen_t len = sizeof a;
-  ASSERT_EQ(getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len), 0);
-  const std::string url = "http://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  const std::string url = "http://127.0.0.1:" + std::to_string(port);
   const auto start = std::chrono::steady_clock::now();
   const Outcome r = pitlane({"--server", url, "--timeout", "0.5", "tracks", "list"});
   const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -5,19 +5,7 @@ import { api } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
 import { displayUnit, formatNumber, toDisplay, humanPath } from './units.js';
 import { setupById, onChange } from './state.js';
-
-const $ = (id) => document.getElementById(id);
-
-function el(tag, attrs = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'text') e.textContent = v;
-    else e.setAttribute(k, v);
-  }
-  e.append(...children);
-  return e;
-}
+import { $, el } from './dom.js';
 
 function when(iso) {
   return iso ? iso.replace('T', ' ').replace(/\.\d+Z$/, ' UTC') : '';

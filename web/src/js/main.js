@@ -9,8 +9,7 @@ import { initSweep } from './sweep.js';
 import { initOptimize } from './optimize.js';
 import { initHistory } from './history.js';
 import { state, setupById, currentTrack, onChange, changed, setStatus } from './state.js';
-
-const $ = (id) => document.getElementById(id);
+import { $ } from './dom.js';
 
 function fillSelect(select, items, label, selected, { none } = {}) {
   select.replaceChildren();

@@ -7,11 +7,10 @@ import { showProblem, clearProblems } from './problems.js';
 import { displayUnit, formatNumber, formatInput, toDisplay, fromDisplay, humanPath } from './units.js';
 import { quantityLabel } from './trim.js';
 import { state as appState, setupById, currentTrack, onChange, setStatus } from './state.js';
+import { $, el } from './dom.js';
 
 // From the page: reload the setups (selecting one) and trim again.
 let page = { reloadSetups: async () => {}, runTrim: async () => {} };
-
-const $ = (id) => document.getElementById(id);
 
 // Adjustables ticked by default: what a pit crew changes first.
 const DEFAULT_ON = ['fork.spring.preload', 'shock.spring.preload', 'fork.offset_z'];
@@ -27,18 +26,6 @@ const STATUS_WORDS = {
 
 let last = null; // {request, result, setupId, trackId}
 let rows = { independents: [], targets: [] };
-
-function el(tag, attrs = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'text') e.textContent = v;
-    else if (k === 'checked') e.checked = v;
-    else e.setAttribute(k, v);
-  }
-  e.append(...children);
-  return e;
-}
 
 // An input showing `si` in its display unit, rounded for reading; while it is not edited, the
 // request gets the exact SI value back (siOf), so a target of 0.42 rad stays 0.42 rad.

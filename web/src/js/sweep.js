@@ -5,11 +5,11 @@ import { api } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
 import { G, displayUnit, formatNumber, toDisplay } from './units.js';
 import { onChange } from './state.js';
+import { $ } from './dom.js';
 
 export const SWEEP_QUANTITIES = ['front_travel', 'rear_shock_travel', 'wheelbase', 'normal_trail', 'caster', 'squat_angle', 'transfer_angle'];
 const COLOURS = ['#1f4e9c', '#c0392b', '#1e8449', '#b9770e', '#7d3c98', '#117a8b', '#555'];
 
-const $ = (id) => document.getElementById(id);
 const charts = [];
 
 function readNumber(input) {

@@ -2,6 +2,7 @@
 // comparison setup's and their difference, in engineering units.
 
 import { displayUnit, formatNumber, toDisplay, describeCondition } from './units.js';
+import { el } from './dom.js';
 
 // What a race engineer reads first; "all" adds every other quantity the server gives.
 export const MAIN_QUANTITIES = [
@@ -23,17 +24,6 @@ const STATUS_WORDS = {
   impossible_geometry: 'impossible geometry',
   no_convergence: 'no solution',
 };
-
-function el(tag, attrs = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'text') e.textContent = v;
-    else e.setAttribute(k, v);
-  }
-  e.append(...children);
-  return e;
-}
 
 function valueCell(trim, name, si, extraClass = '') {
   if (!trim) return el('td', { class: 'na' + extraClass, text: '—' });
