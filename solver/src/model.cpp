@@ -65,6 +65,15 @@ std::map<std::string, ParamRef> registry(VehicleDescription& v) {
   return out;
 }
 
+// One parameter by path (a number or an integer such as a teeth count; not list elements), found
+// without walking every field: what get_parameter, set_parameter and the adjustables check need.
+ParamRef lookup(VehicleDescription& v, const std::string& path) {
+  if (path == "schema_version") return {};
+  pitlane::FieldFinder<double> f(path, false);
+  visit_vehicle(f, v);
+  return ParamRef{f.found_number, f.found_integer, Unit::none, Check::any};
+}
+
 const char* check_text(Check c) {
   switch (c) {
     case Check::positive: return "must be greater than zero";
@@ -328,14 +337,13 @@ std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
   }
   if (v.transmission.pinion_teeth < 8 || v.transmission.sprocket_teeth < 8)
     issues.push_back({"transmission", "pinion and sprocket need at least 8 teeth"});
-  VehicleDescription lookup = v;
-  const auto reg = registry(lookup);
+  VehicleDescription copy = v;
   for (size_t i = 0; i < v.adjustables.size(); ++i) {
     const Adjustable& a = v.adjustables[i];
     const std::string p = "adjustables." + std::to_string(i);
     std::optional<double> value;
-    if (auto it = reg.find(a.path); it != reg.end())
-      value = it->second.number ? *it->second.number : static_cast<double>(*it->second.integer);
+    if (const ParamRef ref = lookup(copy, a.path); ref.number || ref.integer)
+      value = ref.number ? *ref.number : static_cast<double>(*ref.integer);
     if (!value) {
       issues.push_back({p + ".path", "'" + a.path + "' is not a numeric parameter of this vehicle"});
       continue;
@@ -401,24 +409,22 @@ std::unexpected<Error> unknown_parameter(const std::string& path) {
 }  // namespace
 
 Result<double> get_parameter(const VehicleDescription& vehicle, const std::string& path) {
-  VehicleDescription copy = vehicle;
-  auto reg = registry(copy);
-  auto it = reg.find(path);
-  if (it == reg.end()) return unknown_parameter(path);
-  return it->second.number ? *it->second.number : static_cast<double>(*it->second.integer);
+  // The finder takes a mutable description (it hands out pointers); nothing is written through it.
+  const ParamRef ref = lookup(const_cast<VehicleDescription&>(vehicle), path);
+  if (!ref.number && !ref.integer) return unknown_parameter(path);
+  return ref.number ? *ref.number : static_cast<double>(*ref.integer);
 }
 
 Result<void> set_parameter(VehicleDescription& vehicle, const std::string& path, double value) {
-  auto reg = registry(vehicle);
-  auto it = reg.find(path);
-  if (it == reg.end()) return unknown_parameter(path);
+  const ParamRef ref = lookup(vehicle, path);
+  if (!ref.number && !ref.integer) return unknown_parameter(path);
   if (!std::isfinite(value)) return fail("invalid_parameter", path + " must be a finite number", {{path, "must be a finite number"}});
-  if (it->second.number) {
-    *it->second.number = value;
+  if (ref.number) {
+    *ref.number = value;
   } else {
     if (std::abs(value - std::round(value)) > 1e-9)
       return fail("invalid_parameter", path + " must be a whole number", {{path, "must be a whole number (got " + fmt_num(value) + ")"}});
-    *it->second.integer = static_cast<int>(std::lround(value));
+    *ref.integer = static_cast<int>(std::lround(value));
   }
   return {};
 }

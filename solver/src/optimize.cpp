@@ -660,7 +660,6 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     if (!ev.evaluate(p, false)) continue;
     candidates.emplace_back(merit(ev.values()), std::move(p));
   }
-  const bool any_settable = !candidates.empty();
   for (const auto& [m, p] : candidates)
     if (m < best_merit) {
       best_merit = m;

@@ -58,7 +58,6 @@ template <class S>
 struct Player {
   const Tape& t;
   size_t ni = 0, ii = 0, fi = 0, si = 0, ti = 0;
-  std::vector<std::string> stack;
 
   void number(const char*, S& v, Unit, Check) { v = S(t.numbers[ni++]); }
   void integer(const char*, int& v, Check) { v = t.integers[ii++]; }

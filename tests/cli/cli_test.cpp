@@ -133,8 +133,12 @@ TEST(cli, sweep_csv_has_a_row_per_condition_and_failed_rows_keep_their_status) {
     const bool wheelie = line.find(",wheelie,") != std::string::npos;
     wheelies += wheelie;
     // Beyond 1.6 g no motorcycle keeps its front wheel down; at -2 m/s^2 every one does.
-    if (line.rfind("30,16,", 0) == 0) EXPECT_TRUE(wheelie) << line;
-    if (line.rfind("30,-2,", 0) == 0) EXPECT_NE(line.find(",ok,"), std::string::npos) << line;
+    if (line.rfind("30,16,", 0) == 0) {
+      EXPECT_TRUE(wheelie) << line;
+    }
+    if (line.rfind("30,-2,", 0) == 0) {
+      EXPECT_NE(line.find(",ok,"), std::string::npos) << line;
+    }
     // Each row's status is the one a single trim of its condition gives.
     std::istringstream fields(line);
     std::string speed, ax, ay, status;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "support.hpp"
+#include "path_walker.hpp"
 #include "suspension.hpp"
 #include "tire.hpp"
 
@@ -169,6 +170,37 @@ TEST(RebuildModel, RefusesALinkageThatCannotCloseAndMatchesAFullBuild) {
   ASSERT_TRUE(fast.has_value());
   const Model full = model_of(other);
   EXPECT_NEAR(fast->swingarm_angle_extended, full.swingarm_angle_extended, 1e-12);
+}
+
+// Parameters by path: the field itself, integers too, list elements only where asked for, and
+// nothing for a path that stops short, runs on, or names the schema version.
+TEST(Parameters, PathsFindTheirFieldAndNothingElse) {
+  VehicleDescription v = reference_vehicle();
+  EXPECT_EQ(find_number(v, "fork.spring.preload"), &v.fork.spring.preload);
+  EXPECT_EQ(find_number(v, "shock.spring.preload"), &v.shock.spring.preload);
+  EXPECT_EQ(find_number(v, "steering_head.point.x"), &v.steering_head.point.x);
+  EXPECT_EQ(find_number(v, "fork.spring"), nullptr);
+  EXPECT_EQ(find_number(v, "fork.spring.preload.x"), nullptr);
+  EXPECT_EQ(find_number(v, "fork.spring.preloadx"), nullptr);
+  EXPECT_EQ(find_number(v, "transmission.pinion_teeth"), nullptr);  // an integer
+  v.fork.spring.progressive = ProgressiveKind::piecewise;
+  v.fork.spring.breaks = {{0.05, 30000.0}, {0.09, 60000.0}};
+  EXPECT_EQ(find_number(v, "fork.spring.progressive.breaks.1.stiffness"), &v.fork.spring.breaks[1].stiffness);
+  EXPECT_EQ(find_number(v, "fork.spring.progressive.breaks.0.travel"), &v.fork.spring.breaks[0].travel);
+  EXPECT_EQ(find_number(v, "fork.spring.progressive.breaks.2.travel"), nullptr);
+  EXPECT_EQ(find_number(v, "fork.spring.progressive.breaks.0"), nullptr);
+  EXPECT_EQ(find_number(v, "fork.spring.progressive.breaks.x.travel"), nullptr);
+
+  ASSERT_TRUE(set_parameter(v, "fork.spring.preload", 321.0));
+  EXPECT_EQ(v.fork.spring.preload, 321.0);
+  EXPECT_EQ(*get_parameter(v, "fork.spring.preload"), 321.0);
+  ASSERT_TRUE(set_parameter(v, "transmission.pinion_teeth", 15));
+  EXPECT_EQ(v.transmission.pinion_teeth, 15);
+  EXPECT_EQ(*get_parameter(v, "transmission.pinion_teeth"), 15.0);
+  EXPECT_EQ(set_parameter(v, "transmission.pinion_teeth", 15.5).error().code, "invalid_parameter");
+  EXPECT_EQ(set_parameter(v, "schema_version", 2).error().code, "unknown_parameter");
+  EXPECT_EQ(set_parameter(v, "fork.spring", 1).error().code, "unknown_parameter");
+  EXPECT_EQ(get_parameter(v, "fork.spring.progressive.breaks.0.travel").error().code, "unknown_parameter");
 }
 
 }  // namespace

@@ -18,7 +18,7 @@ struct Independent {
   double min = 0.0, max = 0.0;
   double initial = std::numeric_limits<double>::quiet_NaN();  // NaN: the vehicle's value
   double step = 0.0;           // settable grid from min (0: continuous), or
-  std::vector<double> values;  // a catalogue of settable values
+  std::vector<double> values = {};  // a catalogue of settable values
 };
 
 // quantity at a condition: `value`, weighted in least squares, or within +-tolerance.
