@@ -210,6 +210,23 @@ std::string trims_to_csv(const std::vector<TrimResult>& rows) {
 struct Service::Resolved {
   Model model;
   std::optional<std::int64_t> vehicle_id, vehicle_version, setup_id, setup_version;
+
+  // The run log's row for a computation on this model: what was asked, how it ended, how long it
+  // took, on which stored vehicle and setup (with their versions) and track.
+  storage::RunRow run(storage::RunKind kind, std::string status, std::string_view request, double duration_s,
+                      std::optional<std::int64_t> track_id) const {
+    storage::RunRow r;
+    r.kind = kind;
+    r.status = std::move(status);
+    r.request_json = std::string(request);
+    r.duration_s = duration_s;
+    r.vehicle_id = vehicle_id;
+    r.vehicle_version = vehicle_version;
+    r.setup_id = setup_id;
+    r.setup_version = setup_version;
+    r.track_id = track_id;
+    return r;
+  }
 };
 
 Service::Service(storage::Database& db, ServiceLimits limits) : db_(db), limits_(limits) {}
@@ -680,16 +697,7 @@ Outcome Service::trim(std::string_view body) {
   json list = json::array();
   for (const auto& t : trims) list.push_back(trim_to_json(t, with_points));
   const std::string status = trims_status(trims);
-  storage::RunRow run;
-  run.kind = storage::RunKind::trim;
-  run.status = status;
-  run.request_json = std::string(body);
-  run.duration_s = duration;
-  run.vehicle_id = (*resolved)->vehicle_id;
-  run.vehicle_version = (*resolved)->vehicle_version;
-  run.setup_id = (*resolved)->setup_id;
-  run.setup_version = (*resolved)->setup_version;
-  run.track_id = track_id;
+  storage::RunRow run = (*resolved)->run(storage::RunKind::trim, status, body, duration, track_id);
   json out = {{"trims", std::move(list)}};
   std::string text = out.dump();
   run.result_json = stored_result(text, trims, limits_.max_stored_result_bytes);
@@ -771,16 +779,8 @@ Outcome Service::optimize(std::string_view body, const Caller& caller, std::opti
   }
   json out = optimization_result_to_json(*result, (*resolved)->model.description);
 
-  storage::RunRow run;
-  run.kind = storage::RunKind::optimize;
-  run.status = std::string(status_code(result->status));
-  run.request_json = std::string(body);
-  run.duration_s = duration;
-  run.vehicle_id = (*resolved)->vehicle_id;
-  run.vehicle_version = (*resolved)->vehicle_version;
-  run.setup_id = (*resolved)->setup_id;
-  run.setup_version = (*resolved)->setup_version;
-  run.track_id = track_id;
+  storage::RunRow run =
+      (*resolved)->run(storage::RunKind::optimize, std::string(status_code(result->status)), body, duration, track_id);
 
   if (save_name) {
     // The new setup: the base setup's values with the settable independents over them.
@@ -887,15 +887,8 @@ Outcome Service::sweep(std::string_view body, bool csv) {
   json list = json::array();
   for (const auto& t : rows) list.push_back(trim_to_json(t));
   const std::string json_text = json{{"trims", std::move(list)}}.dump();
-  storage::RunRow run;
-  run.kind = storage::RunKind::sweep;
-  run.status = "ok";  // a sweep answers whatever its rows: failed points are rows with their status
-  run.request_json = std::string(body);
-  run.duration_s = duration;
-  run.vehicle_id = (*resolved)->vehicle_id;
-  run.vehicle_version = (*resolved)->vehicle_version;
-  run.setup_id = (*resolved)->setup_id;
-  run.setup_version = (*resolved)->setup_version;
+  // A sweep answers whatever its rows: failed points are rows with their status.
+  storage::RunRow run = (*resolved)->run(storage::RunKind::sweep, "ok", body, duration, std::nullopt);
   run.result_json = stored_result(json_text, rows, limits_.max_stored_result_bytes);
   const std::int64_t run_id = db_.record_run(std::move(run));
 
