@@ -393,6 +393,38 @@ std::string fmt(double v) {
   return b;
 }
 
+// The least-norm step d with J d = -r (least squares where that cannot hold), each d_c within
+// [lo_c, hi_c]: a component the unconstrained step pushes through its bound is held there and the
+// rest solved again. The linearised correction used to rank settable combinations and to start
+// Phase A near its answer.
+Eigen::VectorXd bounded_least_norm(const Eigen::MatrixXd& J, const Eigen::VectorXd& r, const Eigen::VectorXd& lo,
+                                   const Eigen::VectorXd& hi) {
+  const Eigen::Index n = J.cols();
+  std::vector<bool> held(static_cast<size_t>(n), false);
+  Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index pass = 0; pass <= n; ++pass) {
+    Eigen::MatrixXd Jf = J;
+    Eigen::VectorXd rf = r;
+    for (Eigen::Index c = 0; c < n; ++c)
+      if (held[static_cast<size_t>(c)]) {
+        rf += J.col(c) * step[c];
+        Jf.col(c).setZero();
+      }
+    const Eigen::VectorXd d = Jf.completeOrthogonalDecomposition().solve(-rf);
+    bool clamped = false;
+    for (Eigen::Index c = 0; c < n; ++c) {
+      if (held[static_cast<size_t>(c)]) continue;
+      step[c] = d[c];
+      if (d[c] < lo[c] || d[c] > hi[c]) {
+        step[c] = std::clamp(d[c], lo[c], hi[c]);
+        held[static_cast<size_t>(c)] = clamped = true;
+      }
+    }
+    if (!clamped) break;
+  }
+  return step;
+}
+
 }  // namespace
 
 Result<OptimizationResult> optimize(const VehicleDescription& base_in, const OptimizationRequest& req) {
@@ -556,6 +588,38 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   bool reached = false;
   if (req.targets.size() <= paths.size()) {
     setup.phase = Phase::smallest_change;
+    // Start from the linearised answer (the least-norm scaled change that meets the targets and
+    // holds, within the bounds) when the trims converge there and it is closer to meeting them:
+    // Ipopt then refines instead of searching. The objective still measures the change from p0.
+    {
+      const size_t rows_n = req.targets.size() + req.hold.size();
+      const auto& g = ev.gradients();
+      Eigen::MatrixXd J(rows_n, paths.size());
+      Eigen::VectorXd r(rows_n), lo(paths.size()), hi(paths.size());
+      for (size_t k = 0; k < rows_n; ++k) {
+        const double target = k < req.targets.size() ? req.targets[k].value : setup.hold_value[k - req.targets.size()];
+        r[k] = (initial_values[k] - target) / setup.scale[k];
+        for (size_t j = 0; j < paths.size(); ++j) J(k, j) = g[k][j] * range[j] / setup.scale[k];
+      }
+      for (size_t j = 0; j < paths.size(); ++j) {
+        lo[j] = (lower[j] - p0[j]) / range[j];
+        hi[j] = (upper[j] - p0[j]) / range[j];
+      }
+      const Eigen::VectorXd z = bounded_least_norm(J, r, lo, hi);
+      std::vector<double> p(paths.size());
+      for (size_t j = 0; j < paths.size(); ++j) p[j] = p0[j] + z[j] * range[j];
+      auto violation = [&](const std::vector<double>& q) {
+        double v = 0.0;
+        for (size_t k = 0; k < rows_n; ++k) {
+          const double target = k < req.targets.size() ? req.targets[k].value : setup.hold_value[k - req.targets.size()];
+          v = std::max(v, std::abs(q[k] - target) / setup.scale[k]);
+        }
+        return v;
+      };
+      const double at_base = violation(initial_values);
+      if (ev.evaluate(p, false) && violation(ev.values()) < at_base)
+        for (size_t j = 0; j < paths.size(); ++j) setup.start[j] = z[j];
+    }
     out = run_ipopt(ev, setup, req);
     reached = succeeded(out.status);
   }
@@ -693,31 +757,12 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
         r[k] = w * (q[k] - (target ? req.targets[k].value : setup.hold_value[k - req.targets.size()]));
         for (size_t c = 0; c < cont.size(); ++c) J(k, c) = w * g[k][cont[c]];
       }
-      // Least-norm step; an independent the step pushes through a bound is held there and the rest
-      // solved again.
-      std::vector<bool> held(cont.size(), false);
-      Eigen::VectorXd step = Eigen::VectorXd::Zero(cont.size());
-      for (size_t pass = 0; pass <= cont.size(); ++pass) {
-        Eigen::MatrixXd Jf(rows_n, cont.size());
-        Eigen::VectorXd rf = r;
-        for (size_t c = 0; c < cont.size(); ++c) {
-          Jf.col(c) = held[c] ? Eigen::VectorXd::Zero(rows_n) : Eigen::VectorXd(J.col(c));
-          if (held[c]) rf += J.col(c) * step[c];
-        }
-        const Eigen::VectorXd d = Jf.completeOrthogonalDecomposition().solve(-rf);
-        bool clamped = false;
-        for (size_t c = 0; c < cont.size(); ++c) {
-          if (held[c]) continue;
-          const size_t j = cont[c];
-          const double lo = req.independents[j].min - p[j], hi = req.independents[j].max - p[j];
-          step[c] = d[c];
-          if (d[c] < lo || d[c] > hi) {
-            step[c] = std::clamp(d[c], lo, hi);
-            held[c] = clamped = true;
-          }
-        }
-        if (!clamped) break;
+      Eigen::VectorXd lo(cont.size()), hi(cont.size());
+      for (size_t c = 0; c < cont.size(); ++c) {
+        lo[c] = req.independents[cont[c]].min - p[cont[c]];
+        hi[c] = req.independents[cont[c]].max - p[cont[c]];
       }
+      const Eigen::VectorXd step = bounded_least_norm(J, r, lo, hi);
       std::vector<double> lin(q.begin(), q.end());
       for (size_t k = 0; k < rows_n; ++k)
         for (size_t c = 0; c < cont.size(); ++c) lin[k] += g[k][cont[c]] * step[c];
