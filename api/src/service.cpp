@@ -701,7 +701,11 @@ Outcome Service::trim(std::string_view body) {
   json out = {{"trims", std::move(list)}};
   std::string text = out.dump();
   run.result_json = stored_result(text, trims, limits_.max_stored_result_bytes);
-  const std::int64_t run_id = db_.record_run(std::move(run));
+  // On disk before the reply: an acknowledged run survives a crash (group commit: one fsync for
+  // every run queued meanwhile).
+  const auto recorded = db_.record_run_durably(std::move(run));
+  if (!recorded) return fail_with(from_storage(recorded.error()));
+  const std::int64_t run_id = *recorded;
 
   if (status == "ok") {
     // The stored result is the trims; the reply adds the run's id (spliced: no second dump).
@@ -805,7 +809,11 @@ Outcome Service::optimize(std::string_view body, const Caller& caller, std::opti
   }
   std::string text = out.dump();
   run.result_json = text.size() > limits_.max_stored_result_bytes ? json{{"status", run.status}, {"summarised", true}}.dump() : text;
-  const std::int64_t run_id = db_.record_run(std::move(run));
+  // On disk before the reply: an acknowledged run survives a crash (group commit: one fsync for
+  // every run queued meanwhile).
+  const auto recorded = db_.record_run_durably(std::move(run));
+  if (!recorded) return fail_with(from_storage(recorded.error()));
+  const std::int64_t run_id = *recorded;
   Reply r;
   r.text = "{\"run_id\":" + std::to_string(run_id) + "," + text.substr(1);
   return r;
@@ -890,7 +898,11 @@ Outcome Service::sweep(std::string_view body, bool csv) {
   // A sweep answers whatever its rows: failed points are rows with their status.
   storage::RunRow run = (*resolved)->run(storage::RunKind::sweep, "ok", body, duration, std::nullopt);
   run.result_json = stored_result(json_text, rows, limits_.max_stored_result_bytes);
-  const std::int64_t run_id = db_.record_run(std::move(run));
+  // On disk before the reply: an acknowledged run survives a crash (group commit: one fsync for
+  // every run queued meanwhile).
+  const auto recorded = db_.record_run_durably(std::move(run));
+  if (!recorded) return fail_with(from_storage(recorded.error()));
+  const std::int64_t run_id = *recorded;
 
   Reply r;
   if (csv) {

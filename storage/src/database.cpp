@@ -294,6 +294,13 @@ struct Database::Impl {
   std::deque<RunRow> queue;
   Id next_run_id = 1;
   std::uint64_t enqueued = 0, processed = 0;
+  // The last batches that could not be committed, as [first, end) positions in the queue's order
+  // with the reason: a durable record_run learns whether its own run was among them.
+  struct FailedBatch {
+    std::uint64_t first, end;
+    std::string message;
+  };
+  std::deque<FailedBatch> failed;
   bool stopping = false, paused = false;
   std::unique_ptr<Connection> writer_connection;
   std::thread writer;
@@ -411,6 +418,10 @@ struct Database::Impl {
         options.on_background_error("storage: " + std::to_string(batch.size()) +
                                     " run(s) could not be recorded: " + r.error().message);
       lock.lock();
+      if (!r) {
+        failed.push_back({processed, end, r.error().message});
+        if (failed.size() > 64) failed.pop_front();
+      }
       processed = end;
       progress_cv.notify_all();
     }
@@ -772,6 +783,23 @@ Id Database::record_run(RunRow run) {
   impl_->queue.push_back(std::move(run));
   ++impl_->enqueued;
   impl_->work_cv.notify_one();
+  return id;
+}
+
+Result<Id> Database::record_run_durably(RunRow run) {
+  std::unique_lock lock(impl_->runs_mutex);
+  impl_->resume_cv.wait(lock, [&] { return !impl_->paused; });
+  run.id = impl_->next_run_id++;
+  if (run.created_at.empty()) run.created_at = now_iso8601();
+  const Id id = run.id;
+  const std::uint64_t position = impl_->enqueued;
+  impl_->queue.push_back(std::move(run));
+  ++impl_->enqueued;
+  impl_->work_cv.notify_one();
+  impl_->progress_cv.wait(lock, [&] { return impl_->processed > position; });
+  for (const auto& f : impl_->failed)
+    if (position >= f.first && position < f.end)
+      return std::unexpected(Error{ErrorCode::database, "the run could not be recorded: " + f.message, 0});
   return id;
 }
 

@@ -246,7 +246,8 @@ TEST(Durability, EveryAcknowledgedWriteSurvivesSigkill) {
       for (const Owned& o : owned[w]) acknowledged = acknowledged || o.slot == slot;
     if (!acknowledged) ++orphans;
   }
-  // Runs: recorded after the reply by the group-commit thread; see server/README.md, Reliability.
+  // Runs: committed (in a group commit) before the reply, so every acknowledged run is there too,
+  // with its own request, never a later run under a reused id.
   long runs_kept = 0, runs_lost = 0, runs_other = 0;
   for (const auto& [id, speed] : acked_runs) {
     server.drain();
@@ -260,6 +261,10 @@ TEST(Durability, EveryAcknowledgedWriteSurvivesSigkill) {
   for (const auto& f : failures) ADD_FAILURE() << f;
   EXPECT_EQ(kills, kKills) << "the time budget ran out first";
   EXPECT_GT(tally.acknowledged.load(), 100);
+  EXPECT_GT(acked_runs.size(), 20u);
+  EXPECT_EQ(runs_lost, 0) << "acknowledged runs lost to a SIGKILL";
+  EXPECT_EQ(runs_other, 0) << "acknowledged run ids given to other runs";
+  EXPECT_EQ(runs_kept, static_cast<long>(acked_runs.size()));
 
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   std::printf("durability: %d writers, %ld acknowledged writes (%ld unanswered, %ld orphan creates), %d SIGKILLs in %.1f s; "

@@ -166,11 +166,15 @@ class Database {
   Result<TrackRow> update_track(Id id, std::int64_t expected_version, const TrackFields& fields);
   Result<void> delete_track(Id id, std::optional<std::int64_t> expected_version);
 
-  // Runs are a log written by a background thread in group commits, so that serving a trim never
-  // waits for the disk: the id is assigned at once; flush_runs() returns when every run queued
+  // Runs are a log written by a background thread in group commits (one fsync for every run queued
+  // meanwhile): record_run assigns the id at once and returns; flush_runs() returns when every run queued
   // before the call is committed (reads of the runs call it first, so a client reads its writes).
   // A reference to a row deleted meanwhile is stored as null.
   Id record_run(RunRow run);
+  // The same, returning once the run is committed (in the group commit it joins): what the server
+  // does before it answers, so that an acknowledged run survives a crash. An error when the
+  // commit that carried it failed.
+  Result<Id> record_run_durably(RunRow run);
   Result<void> flush_runs();
   Result<std::vector<RunRow>> list_runs(const RunQuery& query);
   Result<RunRow> get_run(Id id);
