@@ -28,7 +28,7 @@ struct ServerOptions {
   std::size_t max_import_body = 32u << 20;   // bytes, POST /import (an export with its runs)
   int read_timeout_s = 10;                   // a client that stalls sending its request
   int write_timeout_s = 10;
-  int keep_alive_timeout_s = 2;
+  int keep_alive_timeout_s = 5;               // an idle keep-alive connection is closed after it
   std::optional<std::string> web_dir;        // static files served at /
 };
 
