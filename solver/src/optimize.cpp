@@ -586,19 +586,20 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   // Phase A when the targets may be reachable; Phase B when they are not (or overdetermine).
   Outcome out;
   bool reached = false;
+  // The rows the linearisations below work on: targets, then holds, each with the value it aims at.
+  const size_t rows_n = req.targets.size() + req.hold.size();
+  auto aim = [&](size_t k) { return k < req.targets.size() ? req.targets[k].value : setup.hold_value[k - req.targets.size()]; };
   if (req.targets.size() <= paths.size()) {
     setup.phase = Phase::smallest_change;
     // Start from the linearised answer (the least-norm scaled change that meets the targets and
     // holds, within the bounds) when the trims converge there and it is closer to meeting them:
     // Ipopt then refines instead of searching. The objective still measures the change from p0.
     {
-      const size_t rows_n = req.targets.size() + req.hold.size();
       const auto& g = ev.gradients();
       Eigen::MatrixXd J(rows_n, paths.size());
       Eigen::VectorXd r(rows_n), lo(paths.size()), hi(paths.size());
       for (size_t k = 0; k < rows_n; ++k) {
-        const double target = k < req.targets.size() ? req.targets[k].value : setup.hold_value[k - req.targets.size()];
-        r[k] = (initial_values[k] - target) / setup.scale[k];
+        r[k] = (initial_values[k] - aim(k)) / setup.scale[k];
         for (size_t j = 0; j < paths.size(); ++j) J(k, j) = g[k][j] * range[j] / setup.scale[k];
       }
       for (size_t j = 0; j < paths.size(); ++j) {
@@ -610,10 +611,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       for (size_t j = 0; j < paths.size(); ++j) p[j] = p0[j] + z[j] * range[j];
       auto violation = [&](const std::vector<double>& q) {
         double v = 0.0;
-        for (size_t k = 0; k < rows_n; ++k) {
-          const double target = k < req.targets.size() ? req.targets[k].value : setup.hold_value[k - req.targets.size()];
-          v = std::max(v, std::abs(q[k] - target) / setup.scale[k]);
-        }
+        for (size_t k = 0; k < rows_n; ++k) v = std::max(v, std::abs(q[k] - aim(k)) / setup.scale[k]);
         return v;
       };
       const double at_base = violation(initial_values);
@@ -743,7 +741,6 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     std::vector<size_t> cont;
     for (size_t j = 0; j < paths.size(); ++j)
       if (!discrete[j]) cont.push_back(j);
-    const size_t rows_n = req.targets.size() + req.hold.size();
     auto predicted = [&](const std::vector<double>& p) {
       if (!ev.evaluate(p, true)) return std::numeric_limits<double>::infinity();
       const auto& q = ev.values();
@@ -752,9 +749,8 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       Eigen::VectorXd r(rows_n);
       Eigen::MatrixXd J(rows_n, cont.size());
       for (size_t k = 0; k < rows_n; ++k) {
-        const bool target = k < req.targets.size();
-        const double w = std::sqrt(target ? req.targets[k].weight : 1e3) / setup.scale[k];
-        r[k] = w * (q[k] - (target ? req.targets[k].value : setup.hold_value[k - req.targets.size()]));
+        const double w = std::sqrt(k < req.targets.size() ? req.targets[k].weight : 1e3) / setup.scale[k];
+        r[k] = w * (q[k] - aim(k));
         for (size_t c = 0; c < cont.size(); ++c) J(k, c) = w * g[k][cont[c]];
       }
       Eigen::VectorXd lo(cont.size()), hi(cont.size());

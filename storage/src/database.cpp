@@ -397,6 +397,19 @@ struct Database::Impl {
     return tx->commit();
   }
 
+  // Queues a run for the writer (`lock` holds runs_mutex): its id, and its position in the queue's
+  // order (what `processed` counts).
+  std::pair<Id, std::uint64_t> enqueue_run(RunRow run, std::unique_lock<std::mutex>& lock) {
+    resume_cv.wait(lock, [&] { return !paused; });
+    run.id = next_run_id++;
+    if (run.created_at.empty()) run.created_at = now_iso8601();
+    const Id id = run.id;
+    const std::uint64_t position = enqueued++;
+    queue.push_back(std::move(run));
+    work_cv.notify_one();
+    return {id, position};
+  }
+
   // Group commit: everything queued while the previous commit was on its way to the disk goes
   // into the next transaction, so the log keeps up with any request rate at one fsync per batch.
   void writer_loop() {
@@ -776,26 +789,12 @@ Result<void> Database::delete_track(Id id, std::optional<std::int64_t> expected_
 
 Id Database::record_run(RunRow run) {
   std::unique_lock lock(impl_->runs_mutex);
-  impl_->resume_cv.wait(lock, [&] { return !impl_->paused; });
-  run.id = impl_->next_run_id++;
-  if (run.created_at.empty()) run.created_at = now_iso8601();
-  const Id id = run.id;
-  impl_->queue.push_back(std::move(run));
-  ++impl_->enqueued;
-  impl_->work_cv.notify_one();
-  return id;
+  return impl_->enqueue_run(std::move(run), lock).first;
 }
 
 Result<Id> Database::record_run_durably(RunRow run) {
   std::unique_lock lock(impl_->runs_mutex);
-  impl_->resume_cv.wait(lock, [&] { return !impl_->paused; });
-  run.id = impl_->next_run_id++;
-  if (run.created_at.empty()) run.created_at = now_iso8601();
-  const Id id = run.id;
-  const std::uint64_t position = impl_->enqueued;
-  impl_->queue.push_back(std::move(run));
-  ++impl_->enqueued;
-  impl_->work_cv.notify_one();
+  const auto [id, position] = impl_->enqueue_run(std::move(run), lock);
   impl_->progress_cv.wait(lock, [&] { return impl_->processed > position; });
   for (const auto& f : impl_->failed)
     if (position >= f.first && position < f.end)
