@@ -62,6 +62,8 @@ void print_sweep_table(std::string_view vehicle_name, double speed, const json& 
 // An optimisation result (api::optimization_result_to_json's shape) on its base vehicle (units,
 // workshop terms: the settable values are applied to a copy of it).
 void print_optimize_table(const VehicleDescription& base, const json& result);
+// The SI unit of a vehicle parameter (Unit::none for a path that is not one).
+Unit unit_of(VehicleDescription& v, const std::string& path);
 
 // ---- against a server (remote.cpp) ------------------------------------------------------------
 

@@ -225,12 +225,6 @@ std::optional<VehicleDescription> describe(const json& vehicle_reply) {
   return *v;
 }
 
-Unit unit_of(VehicleDescription& v, const std::string& path) {
-  for (const auto& p : list_parameters(v))
-    if (p.path == path) return p.unit;
-  return Unit::none;
-}
-
 std::string with_unit(const std::string& name, Unit si, bool quantity) {
   const auto du = quantity ? api::display_unit_for(name, si) : api::display_unit(si);
   return name + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");

@@ -102,13 +102,13 @@ void print_sweep_table(std::string_view vehicle_name, double speed, const json& 
   }
 }
 
-namespace {
-
 Unit unit_of(VehicleDescription& v, const std::string& path) {
   for (const auto& p : list_parameters(v))
     if (p.path == path) return p.unit;
   return Unit::none;
 }
+
+namespace {
 
 const json& array_of(const json& r, const char* key) {
   static const json empty = json::array();
