@@ -337,13 +337,10 @@ std::vector<Issue> validate_vehicle(const VehicleDescription& vehicle) {
   }
   if (v.transmission.pinion_teeth < 8 || v.transmission.sprocket_teeth < 8)
     issues.push_back({"transmission", "pinion and sprocket need at least 8 teeth"});
-  VehicleDescription copy = v;
   for (size_t i = 0; i < v.adjustables.size(); ++i) {
     const Adjustable& a = v.adjustables[i];
     const std::string p = "adjustables." + std::to_string(i);
-    std::optional<double> value;
-    if (const ParamRef ref = lookup(copy, a.path); ref.number || ref.integer)
-      value = ref.number ? *ref.number : static_cast<double>(*ref.integer);
+    const auto value = get_parameter(v, a.path);
     if (!value) {
       issues.push_back({p + ".path", "'" + a.path + "' is not a numeric parameter of this vehicle"});
       continue;
