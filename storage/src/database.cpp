@@ -794,7 +794,10 @@ Id Database::record_run(RunRow run) {
 
 Result<Id> Database::record_run_durably(RunRow run) {
   std::unique_lock lock(impl_->runs_mutex);
-  const auto [id, position] = impl_->enqueue_run(std::move(run), lock);
+  // Not a structured binding: clang 14 (the fuzz and sanitizer compiler) cannot capture one.
+  const auto enqueued = impl_->enqueue_run(std::move(run), lock);
+  const Id id = enqueued.first;
+  const std::uint64_t position = enqueued.second;
   impl_->progress_cv.wait(lock, [&] { return impl_->processed > position; });
   for (const auto& f : impl_->failed)
     if (position >= f.first && position < f.end)
