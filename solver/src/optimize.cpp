@@ -4,7 +4,10 @@
 // Variables z_j = (p_j - p0_j) / range_j (range = max - min of the independent).
 // Phase A (targets reachable): min 1/2 |z|^2 subject to (q_t - v_t)/s_t in [-tol_t/s_t, tol_t/s_t]
 //   for every target, (q_h - q_h0)/s_h = 0 for holds, q_c/s_c in [min/s_c, max/s_c] for constraints:
-//   the smallest scaled change that reaches the targets.
+//   the smallest scaled change that reaches the targets. Started from the fixed point of repeated
+//   linearised least-norm steps (a first-order KKT point when they converge, which Ipopt then
+//   certifies with a small initial barrier), first with the independents those steps leave on a
+//   bound fixed there, kept only if each such bound's multiplier has the right sign.
 // Phase B (Phase A infeasible, or more targets than independents): min 1/2 sum w_t ((q_t - v_t)/s_t)^2
 //   + eps/2 |z|^2 under the same holds and constraints: the closest reachable setup.
 // s = max(|value|, 1e-3) for a target, the quantity's initial magnitude for holds and constraints.
@@ -143,11 +146,12 @@ class SetupNlp : public Ipopt::TNLP {
     std::vector<double> hold_value, cmin, cmax;
     double deadline_seconds = 2.0;
     Clock::time_point started;
+    bool warm = false;  // the start is already a first-order KKT point (see optimize)
   };
 
   SetupNlp(Evaluator& ev, Setup s) : ev_(ev), s_(std::move(s)) {}
 
-  std::vector<double> best_z;
+  std::vector<double> best_z, best_lambda;  // the answer and its constraint multipliers
   bool timed_out = false;
   int iterations = 0;
 
@@ -292,9 +296,10 @@ class SetupNlp : public Ipopt::TNLP {
   }
 
   void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* z, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                         const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number*, const Ipopt::Number* lambda,
+                         Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     best_z.assign(z, z + n);
+    best_lambda.assign(lambda, lambda + m);
   }
 
  private:
@@ -325,7 +330,7 @@ class SetupNlp : public Ipopt::TNLP {
 
 struct Outcome {
   Ipopt::ApplicationReturnStatus status;
-  std::vector<double> z;
+  std::vector<double> z, lambda;
   bool timed_out = false;
   int iterations = 0;
 };
@@ -349,35 +354,54 @@ Outcome run_ipopt(Evaluator& ev, const SetupNlp::Setup& setup, const Optimizatio
   static std::mutex one_at_a_time;
   std::lock_guard lock(one_at_a_time);
   Ipopt::SmartPtr<SetupNlp> nlp = new SetupNlp(ev, setup);
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetIntegerValue("print_level", 0);
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", exact_hessian(setup) ? "exact" : "limited-memory");
-  app->Options()->SetNumericValue("tol", 1e-10);
-  app->Options()->SetNumericValue("acceptable_tol", 1e-7);
-  app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
-  app->Options()->SetIntegerValue("max_iter", req.max_iterations);
-  app->Options()->SetStringValue("mu_strategy", "adaptive");
-  app->Options()->SetStringValue("option_file_name", "");  // no stray ipopt.opt from the working directory
-  // Each call into Debian's MUMPS costs a fixed overhead far above the work of these tiny KKT
-  // systems (a few unknowns): no iterative refinement unless the residual asks for it.
-  app->Options()->SetIntegerValue("min_refinement_steps", 0);
-  if (req.derivative_test) {
-    app->Options()->SetStringValue("derivative_test", "first-order");
-    app->Options()->SetNumericValue("derivative_test_tol", 1e-5);
-    app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
-    if (!req.derivative_test_output.empty()) {
-      app->Options()->SetStringValue("output_file", req.derivative_test_output);
-      app->Options()->SetIntegerValue("file_print_level", 5);
+  // One application for the process, made and initialised once: registering Ipopt's options costs
+  // about as much as a whole small solve (1.9 M instructions against 2 M an iteration). The options
+  // that differ between solves are set before each one. A derivative test writes to its own output
+  // file, so it gets an application of its own.
+  static Ipopt::SmartPtr<Ipopt::IpoptApplication> shared;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = req.derivative_test ? nullptr : shared;
+  const bool fresh = Ipopt::IsNull(app);
+  if (fresh) {
+    app = IpoptApplicationFactory();
+    app->Options()->SetIntegerValue("print_level", 0);
+    app->Options()->SetStringValue("sb", "yes");
+    app->Options()->SetNumericValue("tol", 1e-10);
+    app->Options()->SetNumericValue("acceptable_tol", 1e-7);
+    app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
+    app->Options()->SetStringValue("option_file_name", "");  // no stray ipopt.opt from the working directory
+    // Each call into Debian's MUMPS costs a fixed overhead far above the work of these tiny KKT
+    // systems (a few unknowns): no iterative refinement unless the residual asks for it.
+    app->Options()->SetIntegerValue("min_refinement_steps", 0);
+    if (req.derivative_test) {
+      app->Options()->SetStringValue("derivative_test", "first-order");
+      app->Options()->SetNumericValue("derivative_test_tol", 1e-5);
+      app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
+      if (!req.derivative_test_output.empty()) {
+        app->Options()->SetStringValue("output_file", req.derivative_test_output);
+        app->Options()->SetIntegerValue("file_print_level", 5);
+      }
     }
   }
+  app->Options()->SetStringValue("hessian_approximation", exact_hessian(setup) ? "exact" : "limited-memory");
+  app->Options()->SetIntegerValue("max_iter", req.max_iterations);
+  // From a start that is already a first-order KKT point, a barrier parameter near the final one
+  // and bound multipliers from it (mu / slack) instead of 0.1 and 1: the defaults pull the
+  // iterate off the answer into the interior and take 5-7 iterations to come back (paper case 1);
+  // so started, Ipopt certifies it in 0-1. Every other start keeps Ipopt's defaults.
+  app->Options()->SetNumericValue("mu_init", setup.warm ? 1e-9 : 0.1);
+  app->Options()->SetStringValue("mu_strategy", setup.warm ? "monotone" : "adaptive");
+  app->Options()->SetStringValue("bound_mult_init_method", setup.warm ? "mu-based" : "constant");
   Outcome out;
-  if (app->Initialize() != Ipopt::Solve_Succeeded) {
-    out.status = Ipopt::Internal_Error;
-    return out;
+  if (fresh) {
+    if (app->Initialize() != Ipopt::Solve_Succeeded) {
+      out.status = Ipopt::Internal_Error;
+      return out;
+    }
+    if (!req.derivative_test) shared = app;
   }
   out.status = app->OptimizeTNLP(nlp);
   out.z = nlp->best_z;
+  out.lambda = nlp->best_lambda;
   out.timed_out = nlp->timed_out;
   out.iterations = nlp->iterations;
   return out;
@@ -397,8 +421,9 @@ std::string fmt(double v) {
 // [lo_c, hi_c]: a component the unconstrained step pushes through its bound is held there and the
 // rest solved again. The linearised correction used to rank settable combinations and to start
 // Phase A near its answer.
+// `held`, when given, tells which components ended on a bound.
 Eigen::VectorXd bounded_least_norm(const Eigen::MatrixXd& J, const Eigen::VectorXd& r, const Eigen::VectorXd& lo,
-                                   const Eigen::VectorXd& hi) {
+                                   const Eigen::VectorXd& hi, std::vector<bool>* held_out = nullptr) {
   const Eigen::Index n = J.cols();
   std::vector<bool> held(static_cast<size_t>(n), false);
   Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
@@ -422,6 +447,7 @@ Eigen::VectorXd bounded_least_norm(const Eigen::MatrixXd& J, const Eigen::Vector
     }
     if (!clamped) break;
   }
+  if (held_out) *held_out = held;
   return step;
 }
 
@@ -589,41 +615,107 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   // The rows the linearisations below work on: targets, then holds, each with the value it aims at.
   const size_t rows_n = req.targets.size() + req.hold.size();
   auto aim = [&](size_t k) { return k < req.targets.size() ? req.targets[k].value : setup.hold_value[k - req.targets.size()]; };
+  int iterations = 0;
   if (req.targets.size() <= paths.size()) {
     setup.phase = Phase::smallest_change;
-    // Start from the linearised answer (the least-norm scaled change that meets the targets and
-    // holds, within the bounds) when the trims converge there and it is closer to meeting them:
-    // Ipopt then refines instead of searching. The objective still measures the change from p0.
+    // Start from the linearised answer: repeated least-norm steps, each the smallest scaled change
+    // from the base setup that meets the targets and holds to first order at the current point,
+    // within the bounds (min |y| subject to J (y - z) = -r), kept while they bring the trims closer
+    // to meeting them. A fixed point has y in the row space of J: a first-order KKT point of the
+    // smallest change, which Ipopt then refines and certifies instead of searching for it. The
+    // objective still measures the change from p0.
+    std::vector<int> side(paths.size(), 0);  // the start's active bounds: -1 lower, +1 upper
     {
-      const auto& g = ev.gradients();
-      Eigen::MatrixXd J(rows_n, paths.size());
-      Eigen::VectorXd r(rows_n), lo(paths.size()), hi(paths.size());
-      for (size_t k = 0; k < rows_n; ++k) {
-        r[k] = (initial_values[k] - aim(k)) / setup.scale[k];
-        for (size_t j = 0; j < paths.size(); ++j) J(k, j) = g[k][j] * range[j] / setup.scale[k];
-      }
+      Eigen::VectorXd lo(paths.size()), hi(paths.size()), z = Eigen::VectorXd::Zero(paths.size());
       for (size_t j = 0; j < paths.size(); ++j) {
         lo[j] = (lower[j] - p0[j]) / range[j];
         hi[j] = (upper[j] - p0[j]) / range[j];
       }
-      const Eigen::VectorXd z = bounded_least_norm(J, r, lo, hi);
-      std::vector<double> p(paths.size());
-      for (size_t j = 0; j < paths.size(); ++j) p[j] = p0[j] + z[j] * range[j];
+      // A target with a tolerance aims at the point of its band nearest the base setup's value.
+      auto band_aim = [&](size_t k) {
+        if (k >= req.targets.size()) return aim(k);
+        const auto& t = req.targets[k];
+        return std::clamp(initial_values[k], t.value - t.tolerance, t.value + t.tolerance);
+      };
       auto violation = [&](const std::vector<double>& q) {
         double v = 0.0;
-        for (size_t k = 0; k < rows_n; ++k) v = std::max(v, std::abs(q[k] - aim(k)) / setup.scale[k]);
+        for (size_t k = 0; k < rows_n; ++k) v = std::max(v, std::abs(q[k] - band_aim(k)) / setup.scale[k]);
         return v;
       };
-      const double at_base = violation(initial_values);
-      if (ev.evaluate(p, false) && violation(ev.values()) < at_base)
-        for (size_t j = 0; j < paths.size(); ++j) setup.start[j] = z[j];
+      // Whether the constraints hold strictly at q: the linearisation leaves them out, so a start
+      // is called warm only where none of them is active.
+      auto constraints_inside = [&](const std::vector<double>& q) {
+        for (size_t c = 0; c < req.constraints.size(); ++c) {
+          const size_t k = rows_n + c;
+          const double margin = 1e-6 * setup.scale[k];
+          if (!(q[k] > req.constraints[c].min + margin && q[k] < req.constraints[c].max - margin)) return false;
+        }
+        return true;
+      };
+      double v = violation(initial_values);
+      std::vector<double> q = initial_values;
+      constexpr int kLinearisedSteps = 6;
+      for (int step = 0; step < kLinearisedSteps && v > 1e-12; ++step) {
+        const auto& g = ev.gradients();
+        Eigen::MatrixXd J(rows_n, paths.size());
+        Eigen::VectorXd r(rows_n);
+        for (size_t k = 0; k < rows_n; ++k) {
+          r[k] = (q[k] - band_aim(k)) / setup.scale[k];
+          for (size_t j = 0; j < paths.size(); ++j) J(k, j) = g[k][j] * range[j] / setup.scale[k];
+        }
+        std::vector<bool> held;
+        const Eigen::VectorXd y = bounded_least_norm(J, r - J * z, lo, hi, &held);
+        std::vector<double> p(paths.size());
+        for (size_t j = 0; j < paths.size(); ++j) p[j] = p0[j] + y[j] * range[j];
+        if (!ev.evaluate(p, true) || !(violation(ev.values()) < v)) break;
+        setup.warm = violation(ev.values()) <= 1e-10 && constraints_inside(ev.values());
+        v = violation(ev.values());
+        q = ev.values();
+        z = y;
+        for (size_t j = 0; j < paths.size(); ++j) {
+          setup.start[j] = z[j];
+          side[j] = !held[j] ? 0 : z[j] <= lo[j] ? -1 : 1;
+        }
+      }
     }
-    out = run_ipopt(ev, setup, req);
-    reached = succeeded(out.status);
+    // The linearised answer's active bounds, tried first: the same problem with those independents
+    // fixed on their bounds (Ipopt takes fixed variables out of the problem), accepted only when
+    // the answer is a KKT point of the whole problem, i.e. when each fixed independent's bound
+    // multiplier has the sign that keeps it there: with Ipopt's Lagrangian f + lambda^T g,
+    // m_j = df/dz_j + sum_r lambda_r dg_r/dz_j = z_j + sum_r lambda_r dg_r/dz_j must be >= 0 on a
+    // lower bound and <= 0 on an upper one. Otherwise the whole problem is solved as before. An
+    // interior-point method approaches an active bound over many iterations (the paper's case 4:
+    // 10 of 12); this finds it in the two a square system needs.
+    const auto fixed = static_cast<size_t>(std::count_if(side.begin(), side.end(), [](int v) { return v != 0; }));
+    if (fixed > 0 && fixed < paths.size() && paths.size() - fixed >= rows_n) {
+      SetupNlp::Setup reduced = setup;
+      for (size_t j = 0; j < paths.size(); ++j)
+        if (side[j] != 0) reduced.lower[j] = reduced.upper[j] = side[j] < 0 ? lower[j] : upper[j];
+      out = run_ipopt(ev, reduced, req);
+      iterations += out.iterations;
+      bool kkt = succeeded(out.status) && out.lambda.size() == rows_n + req.constraints.size();
+      if (kkt) {
+        std::vector<double> p(paths.size());
+        for (size_t j = 0; j < paths.size(); ++j) p[j] = p0[j] + out.z[j] * range[j];
+        kkt = ev.evaluate(p, true);
+        for (size_t j = 0; kkt && j < paths.size(); ++j) {
+          if (side[j] == 0) continue;
+          double m = out.z[j];
+          for (size_t k = 0; k < out.lambda.size(); ++k) m += out.lambda[k] * ev.gradients()[k][j] * range[j] / setup.scale[k];
+          kkt = side[j] < 0 ? m >= -1e-9 : m <= 1e-9;
+        }
+      }
+      reached = kkt;
+    }
+    if (!reached && !out.timed_out) {
+      out = run_ipopt(ev, setup, req);
+      iterations += out.iterations;
+      reached = succeeded(out.status);
+    }
   }
-  int iterations = out.iterations;
   if (!reached && !out.timed_out) {
     setup.phase = Phase::least_squares;
+    setup.warm = false;
     if (!out.z.empty()) setup.start = out.z;
     // Start the least squares inside the bounds.
     for (size_t j = 0; j < setup.start.size(); ++j)
