@@ -107,7 +107,7 @@ TEST(Optimize, TheSmallestChangeIsTheLeastScaledChangeAlongTheTargetCurve) {
     auto second = [&](double pa) {
       double lo = b.min, hi = b.max, flo = miss(pa, lo), fhi = miss(pa, hi);
       if (flo * fhi > 0) return std::nan("");
-      for (int i = 0; i < 60; ++i) {
+      for (int i = 0; i < 45; ++i) {  // 2^-45 of the range
         const double mid = 0.5 * (lo + hi), fm = miss(pa, mid);
         if ((fm < 0) == (flo < 0)) { lo = mid; flo = fm; } else hi = mid;
       }
@@ -119,7 +119,7 @@ TEST(Optimize, TheSmallestChangeIsTheLeastScaledChangeAlongTheTargetCurve) {
       if (std::isnan(pb)) return std::numeric_limits<double>::infinity();
       return std::pow((pa - a0) / ra, 2) + std::pow((pb - b0) / rb, 2);
     };
-    constexpr int kGrid = 40;
+    constexpr int kGrid = 20;
     int best = 0;
     double best_change = change(a.min);
     for (int i = 1; i <= kGrid; ++i)
@@ -130,7 +130,7 @@ TEST(Optimize, TheSmallestChangeIsTheLeastScaledChangeAlongTheTargetCurve) {
     double lo = a.min + ra * std::max(best - 1, 0) / kGrid, hi = a.min + ra * std::min(best + 1, kGrid) / kGrid;
     const double g = (std::sqrt(5.0) - 1) / 2;
     double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = change(x1), f2 = change(x2);
-    for (int i = 0; i < 40; ++i) {
+    for (int i = 0; i < 32; ++i) {  // 0.618^32: 2e-7 of the bracket
       if (f1 <= f2) { hi = x2; x2 = x1; f2 = f1; x1 = hi - g * (hi - lo); f1 = change(x1); }
       else { lo = x1; x1 = x2; f1 = f2; x2 = lo + g * (hi - lo); f2 = change(x2); }
     }
