@@ -83,13 +83,22 @@ TEST(Optimize, ThePapersFourCasesReachTheirTargetsWithinBounds) {
 // point of least scaled change, by a grid and golden-section refinement. Case 4 has its optimum on
 // the fork preload's lower bound (the optimiser certifies that bound as active), case 1 inside.
 // (A random comparison of 310 such problems against Ipopt alone, without the active-bound start,
-// found no difference above 1e-6 of a range; 3 of the 43 that tried a bound fell back.)
+// found no difference above 1e-6 of a range; 3 of the 43 that tried a bound fell back, one of
+// them is case 6 below.)
 TEST(Optimize, TheSmallestChangeIsTheLeastScaledChangeAlongTheTargetCurve) {
   const VehicleDescription v = reference_vehicle();
-  for (int k : {4, 1, 5}) {
+  for (int k : {4, 1, 5, 6}) {
     // 5: case 4 with the fork preload at least 50 N, a bound the optimum sits on too.
-    OptimizationRequest req = read_case(k == 5 ? 4 : k);
+    // 6: case 4 from a stiff spring with much preload, to 92 mm: the linearised steps end with the
+    //    preload on 0, the multiplier test rejects that bound, and the whole problem is solved (its
+    //    optimum, about 99 N, is inside).
+    OptimizationRequest req = read_case(k >= 5 ? 4 : k);
     if (k == 5) req.independents[0].min = 50.0;
+    if (k == 6) {
+      req.targets[0].value = 0.092;
+      req.independents[0].initial = 520.0;
+      req.independents[1].initial = 29000.0;
+    }
     ASSERT_EQ(req.independents.size(), 2u);
     ASSERT_EQ(req.targets.size(), 1u);
     const Independent& a = req.independents[0];
@@ -143,7 +152,7 @@ TEST(Optimize, TheSmallestChangeIsTheLeastScaledChangeAlongTheTargetCurve) {
     EXPECT_EQ(r->status, OptimizationStatus::optimal) << "case " << k << ": " << r->message;
     EXPECT_NEAR(r->independents[0].optimized, pa, 1e-5 * ra) << "case " << k << " " << a.path;
     EXPECT_NEAR(r->independents[1].optimized, pb, 1e-5 * rb) << "case " << k << " " << b.path;
-    if (k != 1) {
+    if (k == 4 || k == 5) {
       EXPECT_EQ(pa, a.min);  // the brute force too finds the optimum on the bound
     }
   }
