@@ -656,6 +656,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       std::vector<double> q = initial_values;
       constexpr int kLinearisedSteps = 6;
       for (int step = 0; step < kLinearisedSteps && v > 1e-12; ++step) {
+        if (std::chrono::duration<double>(Clock::now() - started).count() > req.time_limit) break;
         const auto& g = ev.gradients();
         Eigen::MatrixXd J(rows_n, paths.size());
         Eigen::VectorXd r(rows_n);
