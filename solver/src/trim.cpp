@@ -631,6 +631,13 @@ void explain_limit(const Model& m, const Condition& c, const Condition& cl, cons
     res.message = "no equilibrium found at " + describe(c) +
                   (work.iterations >= kIterationBudget ? " within the iteration budget" : "") +
                   "; the last one found was" + near;
+    // A tight turn (walking pace, full lock) is the usual reason: the model has no steering lock,
+    // and its steering geometry stops solving at large steer angles.
+    const double radius = std::abs(c.ay) > 0.0 ? c.speed * c.speed / std::abs(c.ay) : 0.0;
+    if (radius > 0.0 && radius < 3.0)
+      res.message += ", with " + num(std::abs(last[Q::steer]) * 180.0 / std::numbers::pi, 0) +
+                     " deg of steer; this turn's radius (speed^2/ay) is " + num(radius) +
+                     " m: the model has no steering lock and does not solve turns this tight";
   }
 }
 

@@ -165,6 +165,18 @@ TEST(Failures, LateralAccelerationBeyondGripIsAFrictionLimit) {
   EXPECT_NE(t.message.find("ay 15.00"), std::string::npos);
 }
 
+// Walking pace at full lean: a turn of 1.78 m radius, which the model (no steering lock) does not
+// solve. The answer says so, with the radius, instead of only "no equilibrium found".
+TEST(Failures, ATurnTooTightForTheModelSaysSo) {
+  const Model m = model_of(reference_vehicle());
+  const TrimResult t = solve_trim(m, condition(4, 0, 9));
+  ASSERT_EQ(t.status, TrimStatus::no_convergence) << t.message;
+  EXPECT_NE(t.message.find("radius (speed^2/ay) is 1.78 m"), std::string::npos) << t.message;
+  EXPECT_NE(t.message.find("no steering lock"), std::string::npos) << t.message;
+  // A wide turn at the same lean solves.
+  EXPECT_EQ(solve_trim(m, condition(30, 0, 9)).status, TrimStatus::ok);
+}
+
 TEST(Failures, InvalidConditionsAreRefusedBeforeSolving) {
   const Model m = model_of(reference_vehicle());
   for (const Condition& c : {condition(0, 0, 3), condition(-1, 0, 0), condition(30, std::nan(""), 0),
