@@ -124,7 +124,7 @@ void print_optimize_table(const VehicleDescription& base, const json& r) {
   VehicleDescription after = base;
   for (const auto& i : array_of(r, "independents")) (void)set_parameter(after, text(i, "path"), number(i, "settable"));
 
-  fmt::print("status      {} ({} iterations, {:.1f} ms)\n            {}\n", text(r, "status"), r.value("iterations", 0),
+  fmt::print("status      {} ({} Ipopt iterations, {:.1f} ms)\n            {}\n", text(r, "status"), r.value("iterations", 0),
              number(r, "time", 0) * 1e3, text(r, "message"));
   fmt::print("\nindependents{:>38} {:>12} {:>12}\n", "initial", "optimized", "settable");
   for (const auto& i : array_of(r, "independents")) {

@@ -279,7 +279,9 @@ try {
   await (await added.$('input[id$="-value"]')).fill(goal.toFixed(2));
   for (const p of ['fork.spring.preload', 'fork.offset_z', 'shock.spring.preload'])
     await page.setChecked(`#opt-independents-table tr[data-path="${p}"] input[type="checkbox"]`, p !== 'shock.spring.preload');
+  const optimizeReply = page.waitForResponse((r) => /\/optimize$/.test(new URL(r.url()).pathname) && r.request().method() === 'POST');
   await page.click('#run-optimize');
+  const apiOptimized = await (await optimizeReply).json();
   await page.waitForSelector('#optimize-result:not([hidden])', { timeout: 20000 });
   const status = await page.$eval('#opt-summary', (e) => e.dataset.status);
   check(status === 'optimal', 'the optimisation reaches the target', status);
@@ -294,6 +296,19 @@ try {
   const effects = await page.$$eval('#opt-effects tr[data-row="normal_trail"] td:not(.unit)', (e) => e.map((x) => x.textContent));
   check(effects.length === track.conditions.length && effects.some((t) => t.includes('→')),
     'the side effects at every condition are shown before → after', JSON.stringify(effects));
+  // Sensitivities: one row per target and adjustable, the API's d(target)/d(adjustable) in display
+  // units (normal trail in mm per N of preload, per mm of fork position).
+  const sens = await page.$$eval('#opt-sensitivities tbody tr', (rs) => rs.map((r) => ({
+    path: r.dataset.path, quantity: r.dataset.quantity, value: Number(r.querySelector('td.value').textContent),
+    unit: r.querySelector('td.unit').textContent })));
+  check(sens.length === apiOptimized.sensitivities.length && sens.length === 2, 'a sensitivity per target and adjustable', JSON.stringify(sens));
+  const perUnit = { 'fork.spring.preload': 1, 'fork.offset_z': 1e-3 };  // display unit in SI: N, mm
+  const sensOk = apiOptimized.sensitivities.every((s) => {
+    const shown = sens.find((x) => x.path === s.path && x.quantity === s.quantity);
+    const expected = s.value * 1000 * perUnit[s.path];  // normal trail in mm
+    return shown && shown.unit === 'mm' && Math.abs(shown.value - expected) <= 5e-3 * Math.abs(expected);
+  });
+  check(sensOk, 'the sensitivities are the API\'s, in mm per unit of each adjustable', JSON.stringify({ sens, api: apiOptimized.sensitivities }));
   await shot('6-optimize');
 
   await page.fill('#save-name', 'T1 braking trail (web test)');

@@ -173,7 +173,7 @@ function renderResult(result) {
   $('optimize-result').hidden = false;
   const byPath = new Map(appState.adjustables.map((a) => [a.path, a]));
   $('opt-summary').textContent = `${STATUS_WORDS[result.status] ?? result.status} — ${result.message} ` +
-    `(${result.iterations} iterations, ${formatNumber(result.time * 1000, 0)} ms)`;
+    `(${result.iterations} Ipopt iterations, ${formatNumber(result.time * 1000, 0)} ms)`;
   $('opt-summary').dataset.status = result.status;
 
   const ch = $('opt-changes');
@@ -215,6 +215,7 @@ function renderResult(result) {
   ms.append(mb);
 
   renderEffects(result);
+  renderSensitivities(result, byPath);
 
   const base = setupById(appState.setupId);
   $('save-name').value = `${base?.name ?? 'setup'} · ${currentTrack()?.name ?? 'track'} optimised`;
@@ -252,6 +253,28 @@ function renderEffects(result) {
     });
     tr.append(el('td', { class: 'unit', text: du.unit }));
     body.append(tr);
+  }
+  table.append(body);
+}
+
+// d(target)/d(adjustable) at the optimum, per display unit of each: "+1 N of fork preload gives
+// +0.0117 mm of normal trail at T1 braking".
+function renderSensitivities(result, byPath) {
+  const table = $('opt-sensitivities');
+  table.replaceChildren(el('caption', { text: 'Sensitivities at the optimum: one unit more of each adjustable, on each target' }));
+  table.append(el('thead', {}, el('tr', {}, ...['adjustable', 'target', 'condition', 'change', 'unit'].map((s) => el('th', { scope: 'col', text: s })))));
+  const body = el('tbody');
+  for (const s of result.sensitivities ?? []) {
+    const a = byPath.get(s.path);
+    const pu = displayUnit(a?.unit ?? '1', s.path);
+    const q = appState.quantities.get(s.quantity);
+    const qu = displayUnit(q?.unit, s.quantity);
+    const per = s.value * qu.factor / pu.factor;
+    const text = Number.isFinite(per) ? (per > 0 ? '+' : '') + Number(per.toPrecision(3)) : '—';
+    body.append(el('tr', { 'data-path': s.path, 'data-quantity': s.quantity, 'data-condition': s.condition },
+      el('th', { scope: 'row', text: `+1 ${pu.unit && pu.unit !== 'count' ? pu.unit : 'unit'} of ${a?.label || humanPath(s.path)}` }),
+      el('td', { text: quantityLabel(s.quantity) }), el('td', { text: s.condition }),
+      el('td', { class: 'value', text }), el('td', { class: 'unit', text: qu.unit })));
   }
   table.append(body);
 }
