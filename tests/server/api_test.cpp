@@ -721,6 +721,39 @@ TEST_F(Api, AnInternalErrorShowsNoInternals) {
   EXPECT_NE(log.find("no longer reads", line), std::string::npos) << log;
 }
 
+// A computation whose run cannot be committed (another process holds the write lock past the busy
+// timeout, as a full or failing disk would fail it) is not acknowledged: 500, a problem document
+// with no internals, and no run; the server goes on, and so does the run log once the lock is gone.
+TEST(ApiStorage, ATrimWhoseRunCannotBeCommittedIs500AndNothingIsLost) {
+  TempDir dir;
+  storage::Options db_options;
+  db_options.busy_timeout_ms = 20;
+  TestServer server(dir.file("team.db"), nullptr, {}, db_options);
+  Client client(server.port());
+  const json request = {{"setup_id", 1}, {"conditions", {braking()}}};
+  const auto first = client.post("/trim", request);
+  ASSERT_EQ(first.status, 200) << first;
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(dir.file("team.db").c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  const auto refused = client.post("/trim", request);
+  expect_problem(refused, 500, "internal");
+  EXPECT_FALSE(refused.doc.contains("run_id")) << refused;
+  EXPECT_FALSE(refused.doc.contains("trims")) << refused;
+  EXPECT_EQ(client.get("/health").status, 200);  // reads go on meanwhile
+  ASSERT_EQ(sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(other);
+
+  const auto after = client.post("/trim", request);
+  ASSERT_EQ(after.status, 200) << after;
+  EXPECT_EQ(after.doc["trims"], first.doc["trims"]);
+  const auto runs = client.get("/runs");
+  ASSERT_EQ(runs.doc["runs"].size(), 2u) << runs;
+  EXPECT_EQ(runs.doc["runs"][0]["id"], after.doc["run_id"]);
+  EXPECT_EQ(runs.doc["runs"][1]["id"], first.doc["run_id"]);
+}
+
 TEST_F(Api, OneAccessLogLinePerRequest) {
   client_.get("/health");
   client_.post("/trim", {{"vehicle_id", 1}, {"conditions", {braking()}}});

@@ -64,14 +64,15 @@ inline std::ostream& operator<<(std::ostream& os, const Response& r) { return os
 class TestServer {
  public:
   explicit TestServer(std::string db_path, std::shared_ptr<const server::TokenTable> tokens = nullptr,
-                      server::ServerOptions options = {})
-      : db_path_(std::move(db_path)), tokens_(std::move(tokens)), options_(std::move(options)) {
+                      server::ServerOptions options = {}, storage::Options db_options = {})
+      : db_path_(std::move(db_path)), tokens_(std::move(tokens)), options_(std::move(options)),
+        db_options_(std::move(db_options)) {
     start();
   }
   ~TestServer() { stop(); }
 
   void start() {
-    auto db = storage::Database::open(db_path_);
+    auto db = storage::Database::open(db_path_, db_options_);
     ASSERT_TRUE(db.has_value()) << db.error().message;
     db_ = std::move(*db);
     service_ = std::make_unique<api::Service>(*db_);
@@ -115,6 +116,7 @@ class TestServer {
   std::string db_path_;
   std::shared_ptr<const server::TokenTable> tokens_;
   server::ServerOptions options_;
+  storage::Options db_options_;
   std::unique_ptr<storage::Database> db_;
   std::unique_ptr<api::Service> service_;
   std::unique_ptr<server::HttpServer> http_;

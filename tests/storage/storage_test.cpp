@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 
 #include "pitlane/storage/database.hpp"
@@ -256,6 +257,53 @@ TEST(Storage, RunsAreRecordedInTheBackgroundAndReadBack) {
   auto db = open_ok(path);
   EXPECT_EQ(db->get_run(last)->status, "ok");
   EXPECT_GT(db->record_run(run(RunKind::trim)), last);  // ids continue after a restart
+}
+
+// A run whose commit fails is not acknowledged. Here another process holds the database's write
+// lock past the busy timeout, as a full or failing disk would fail the commit: record_run_durably
+// returns the error (the server then answers 500), the background error is reported, nothing of
+// the run is stored, its id is not given again, and the log goes on once the lock is gone.
+TEST(Storage, ARunThatCannotBeCommittedIsNotAcknowledged) {
+  TempDir dir;
+  const auto path = dir.file("failing.db");
+  std::mutex m;
+  std::vector<std::string> reported;
+  Options o;
+  o.busy_timeout_ms = 20;
+  o.on_background_error = [&](const std::string& e) {
+    std::lock_guard lock(m);
+    reported.push_back(e);
+  };
+  auto db = open_ok(path, o);
+  ASSERT_TRUE(db);
+  const auto first = db->record_run_durably(run(RunKind::trim));
+  ASSERT_TRUE(first.has_value()) << first.error().message;
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  const auto refused = db->record_run_durably(run(RunKind::sweep));
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().code, ErrorCode::database);
+  EXPECT_NE(refused.error().message.find("the run could not be recorded"), std::string::npos) << refused.error().message;
+  ASSERT_EQ(sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(other);
+
+  const auto after = db->record_run_durably(run(RunKind::trim));
+  ASSERT_TRUE(after.has_value()) << after.error().message;
+  EXPECT_GT(*after, *first + 1);  // the refused run's id is not given to another run
+  const auto runs = db->list_runs(query(10)).value();
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].id, *after);
+  EXPECT_EQ(runs[1].id, *first);
+  EXPECT_TRUE(db->list_runs(query(10, RunKind::sweep)).value().empty());
+  {
+    std::lock_guard lock(m);
+    ASSERT_EQ(reported.size(), 1u);
+    EXPECT_NE(reported[0].find("1 run(s) could not be recorded"), std::string::npos) << reported[0];
+  }
+  db.reset();
+  EXPECT_EQ(raw_pragma(path, "PRAGMA integrity_check"), "ok");
 }
 
 TEST(Storage, ReplaceAllIsAllOrNothing) {
