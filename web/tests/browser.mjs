@@ -324,6 +324,44 @@ try {
     'trimmed by the API, the saved setup has the target normal trail');
   check(await page.$eval('#setup', (s) => s.value) === String(savedId), 'the new setup becomes the current one');
 
+  // Limits and holds: a ceiling on the braking normal trail 2 mm under the target (so the target
+  // cannot be reached and the closest setup sits on the ceiling) and the static front travel held.
+  await page.click('#opt-add-limit');
+  const limitTr = (await page.$$('#opt-limits-table-body tr')).at(-1);
+  await (await limitTr.$('select[id$="-cond"]')).selectOption(brakeName);
+  await (await limitTr.$('select[id$="-qty"]')).selectOption('normal_trail');
+  const ceiling = Number(goal.toFixed(2)) - 2;
+  await (await limitTr.$('input[id$="-max"]')).fill(ceiling.toFixed(2));
+  await page.click('#opt-add-hold');
+  const holdTr = (await page.$$('#opt-holds-table-body tr')).at(-1);
+  const staticName = track.conditions.find((c) => c.speed === 0).name;
+  await (await holdTr.$('select[id$="-cond"]')).selectOption(staticName);
+  await (await holdTr.$('select[id$="-qty"]')).selectOption('front_travel');
+  const limitedReply = page.waitForResponse((r) => /\/optimize$/.test(new URL(r.url()).pathname) && r.request().method() === 'POST');
+  await page.click('#run-optimize');
+  const limitedResponse = await limitedReply;
+  const limitedRequest = limitedResponse.request().postDataJSON();
+  const limited = await limitedResponse.json();
+  await page.waitForFunction(() => document.querySelectorAll('#opt-measures tbody tr').length === 3);
+  check(limitedRequest.constraints?.length === 1 && Math.abs(limitedRequest.constraints[0].max - ceiling / 1000) < 1e-9 &&
+    limitedRequest.hold?.length === 1 && limitedRequest.hold[0].quantity === 'front_travel' && limitedRequest.hold[0].condition === staticName,
+    'the limit (in m) and the hold are sent with the request', JSON.stringify({ constraints: limitedRequest.constraints, hold: limitedRequest.hold }));
+  const measured = await page.$$eval('#opt-measures tbody tr', (rs) => rs.map((r) => ({
+    cls: r.className, before: Number(r.querySelector('td:nth-of-type(2)').textContent), after: Number(r.querySelector('td.after').textContent) })));
+  check(limited.status === 'targets_unreachable' && await page.$eval('#opt-summary', (e) => e.dataset.status) === 'targets_unreachable',
+    'a limit under the target makes it unreachable, and the page says so', limited.status);
+  // The continuous optimum sits on the limit and keeps the hold exactly; the settable values (the
+  // hardware's steps, all three adjustables here, nothing continuous left to make up) respect the
+  // limit and keep the held travel to within what those steps allow.
+  check(measured[0].cls === 'unmet' && measured[1].cls === 'met' && measured[1].after <= ceiling + 0.01 &&
+    Math.abs(measured[2].after - measured[2].before) < 0.05,
+    'the settable setup respects the limit and keeps the held travel to a step', JSON.stringify(measured));
+  const [lc, lh] = [limited.constraints[0], limited.holds[0]];
+  check(Math.abs(lc.achieved_continuous * 1000 - ceiling) < 1e-3 && Math.abs(lh.achieved_continuous - lh.initial) < 1e-6 &&
+    lc.achieved * 1000 <= ceiling + 1e-3 && Math.abs(measured[2].after - lh.achieved * 1000) < 0.01,
+    'the API agrees: the continuous optimum on the limit with the hold kept, the page shows the settable one', JSON.stringify({ lc, lh }));
+  await shot('6b-optimize-limits');
+
   // --- history and diff ---------------------------------------------------------------------------
   await page.click('#tab-history');
   await page.waitForFunction((id) => document.querySelector('#history-list li')?.dataset.setup === String(id), savedId);

@@ -1,4 +1,5 @@
-// Optimisation at the track's conditions: choose adjustables (with bounds) and targets, run
+// Optimisation at the track's conditions: choose adjustables (with bounds), targets, limits and
+// holds, run
 // POST /tracks/{id}/optimize, read before -> after with each change in workshop terms (the server's
 // "workshop" strings), and save the settable result as a new setup whose parent is the base.
 
@@ -25,7 +26,7 @@ const STATUS_WORDS = {
 };
 
 let last = null; // {request, result, setupId, trackId}
-let rows = { independents: [], targets: [] };
+let rows = { independents: [], targets: [], constraints: [], holds: [] };
 
 // An input showing `si` in its display unit, rounded for reading; while it is not edited, the
 // request gets the exact SI value back (siOf), so a target of 0.42 rad stays 0.42 rad.
@@ -131,6 +132,72 @@ function addTarget() {
   row.value.focus();
 }
 
+// A limit (constraint: the quantity within [min, max], either end may be open) or a hold (the
+// quantity kept at its value before the change) at one of the track's conditions.
+function limitRow(kind, c, i) {
+  const id = `opt-${kind}-${i}`;
+  const track = currentTrack();
+  const q = appState.quantities.get(c.quantity);
+  const unitSpan = el('span', { class: 'unit', text: displayUnit(q?.unit, c.quantity).unit });
+  const on = el('input', { type: 'checkbox', id, checked: true, 'aria-label': kind === 'limit' ? 'use this limit' : 'use this hold' });
+  const cond = el('select', { id: `${id}-cond`, 'aria-label': 'condition' });
+  for (const tc of track?.conditions ?? []) cond.append(new Option(tc.name, tc.name));
+  cond.value = c.condition;
+  const qty = el('select', { id: `${id}-qty`, 'aria-label': 'quantity' });
+  for (const n of appState.quantities.keys()) qty.append(new Option(quantityLabel(n), n));
+  qty.value = c.quantity;
+  const cells = [el('td', {}, on), el('td', {}, cond), el('td', {}, qty)];
+  const row = { on, cond, qty, unit: q?.unit };
+  if (kind === 'limit') {
+    row.min = numberInput(`${id}-min`, Number.isFinite(c.min) ? c.min : null, q?.unit, c.quantity, 'lowest allowed', { placeholder: 'none' });
+    row.max = numberInput(`${id}-max`, Number.isFinite(c.max) ? c.max : null, q?.unit, c.quantity, 'highest allowed', { placeholder: 'none' });
+    cells.push(el('td', {}, row.min), el('td', {}, row.max), el('td', {}, unitSpan));
+    qty.addEventListener('change', () => {
+      const nq = appState.quantities.get(qty.value);
+      for (const box of [row.min, row.max]) {
+        const si = siOf(box, row.unit, qty.value);
+        if (!Number.isFinite(si)) continue;
+        box.value = box.dataset.shown = formatInput(Number(toDisplay(si, nq?.unit, qty.value).toPrecision(5)));
+        box.dataset.si = String(si);
+      }
+      row.unit = nq?.unit;
+      unitSpan.textContent = displayUnit(nq?.unit, qty.value).unit;
+    });
+  }
+  const remove = el('button', { type: 'button', class: 'small', 'aria-label': `remove ${kind} ${i + 1}`, text: 'remove' });
+  cells.push(el('td', {}, remove));
+  row.tr = el('tr', {}, ...cells);
+  const list = kind === 'limit' ? 'constraints' : 'holds';
+  remove.addEventListener('click', () => {
+    rows[list] = rows[list].filter((r) => r !== row);
+    row.tr.remove();
+  });
+  return row;
+}
+
+function buildLimits() {
+  const build = (kind, tableId, items, heads) => {
+    const table = $(tableId);
+    table.replaceChildren(el('thead', {}, el('tr', {}, ...heads.map((h) => el('th', { scope: 'col', text: h })))));
+    const body = el('tbody', { id: `${tableId}-body` });
+    const built = items.map((c, i) => limitRow(kind, c, i));
+    for (const r of built) body.append(r.tr);
+    table.append(body);
+    return built;
+  };
+  rows.constraints = build('limit', 'opt-limits-table', currentTrack()?.constraints ?? [],
+    ['use', 'condition', 'quantity', 'lowest', 'highest', 'unit', '']);
+  rows.holds = build('hold', 'opt-holds-table', [], ['use', 'condition', 'quantity', '']);
+}
+
+function addLimit(kind) {
+  const c = currentTrack()?.conditions?.[0]?.name ?? '';
+  const row = limitRow(kind, { condition: c, quantity: 'front_travel' }, (kind === 'limit' ? rows.constraints : rows.holds).length + Date.now() % 1000);
+  (kind === 'limit' ? rows.constraints : rows.holds).push(row);
+  $(kind === 'limit' ? 'opt-limits-table-body' : 'opt-holds-table-body').append(row.tr);
+  (row.max ?? row.qty).focus();
+}
+
 // The request (SI) and, for the error display, which input each pointer names.
 function buildRequest() {
   const fields = new Map();
@@ -154,8 +221,27 @@ function buildRequest() {
     fields.set(`/targets/${k}`, r.value).set(`/targets/${k}/value`, r.value).set(`/targets/${k}/condition`, r.cond)
       .set(`/targets/${k}/quantity`, r.qty).set(`/targets/${k}/tolerance`, r.tol);
   }
-  fields.set('/independents', $('opt-independents-table')).set('/targets', $('opt-targets-table')).set('/time_limit', $('opt-time'));
-  const request = { setup_id: appState.setupId, independents, targets, time_limit: Number($('opt-time').value) };
+  const constraints = [];
+  for (const r of rows.constraints) {
+    if (!r.on.checked) continue;
+    const k = constraints.length;
+    const c = { condition: r.cond.value, quantity: r.qty.value };
+    if (r.min.value.trim() !== '') c.min = siOf(r.min, r.unit, r.qty.value);
+    if (r.max.value.trim() !== '') c.max = siOf(r.max, r.unit, r.qty.value);
+    constraints.push(c);
+    fields.set(`/constraints/${k}`, { fields: [r.min, r.max], host: r.max }).set(`/constraints/${k}/min`, r.min)
+      .set(`/constraints/${k}/max`, r.max).set(`/constraints/${k}/condition`, r.cond).set(`/constraints/${k}/quantity`, r.qty);
+  }
+  const hold = [];
+  for (const r of rows.holds) {
+    if (!r.on.checked) continue;
+    const k = hold.length;
+    hold.push({ condition: r.cond.value, quantity: r.qty.value });
+    fields.set(`/hold/${k}`, r.qty).set(`/hold/${k}/condition`, r.cond).set(`/hold/${k}/quantity`, r.qty);
+  }
+  fields.set('/independents', $('opt-independents-table')).set('/targets', $('opt-targets-table')).set('/time_limit', $('opt-time'))
+    .set('/constraints', $('opt-limits-table')).set('/hold', $('opt-holds-table'));
+  const request = { setup_id: appState.setupId, independents, targets, constraints, hold, time_limit: Number($('opt-time').value) };
   return { request, fields };
 }
 
@@ -172,7 +258,12 @@ function workshopWords(i, adj, unit, changed) {
 function renderResult(result) {
   $('optimize-result').hidden = false;
   const byPath = new Map(appState.adjustables.map((a) => [a.path, a]));
-  $('opt-summary').textContent = `${STATUS_WORDS[result.status] ?? result.status} — ${result.message} ` +
+  // The server's message gives the worst target in SI; the tables below give every one in
+  // engineering units, so the page words that case itself.
+  const message = result.status === 'targets_unreachable'
+    ? 'the targets cannot all be reached within the bounds and limits; the closest reachable setup is given (the targets not met are marked below)'
+    : result.message;
+  $('opt-summary').textContent = `${STATUS_WORDS[result.status] ?? result.status} — ${message} ` +
     `(${result.iterations} Ipopt iterations, ${formatNumber(result.time * 1000, 0)} ms)`;
   $('opt-summary').dataset.status = result.status;
 
@@ -212,6 +303,7 @@ function renderResult(result) {
   };
   for (const t of result.targets) measure(t, (f) => f(t.value));
   for (const c of result.constraints) measure(c, (f) => `${c.min !== undefined ? f(c.min) : ''} … ${c.max !== undefined ? f(c.max) : ''}`);
+  for (const h of result.holds ?? []) measure(h, (f) => `held at ${f(h.initial)}`);
   ms.append(mb);
 
   renderEffects(result);
@@ -335,6 +427,8 @@ export function initOptimize(state, actions) {
     runOptimize();
   });
   $('opt-add-target').addEventListener('click', addTarget);
+  $('opt-add-limit').addEventListener('click', () => addLimit('limit'));
+  $('opt-add-hold').addEventListener('click', () => addLimit('hold'));
   $('save-form').addEventListener('submit', (e) => {
     e.preventDefault();
     save();
@@ -343,6 +437,7 @@ export function initOptimize(state, actions) {
     if (what === 'track' || what === 'setups' || what === 'setup') {
       buildIndependents();
       if (what === 'track' || rows.targets.length === 0) buildTargets();
+      if (what === 'track') buildLimits();
     }
   });
 }
