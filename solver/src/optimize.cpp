@@ -595,7 +595,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     setup.scale.push_back(std::max(std::abs(t.value), 1e-3));
   }
   for (size_t h = 0; h < req.hold.size(); ++h) {
-    const double v = initial_values[req.targets.size() + h];
+    const double v = std::isfinite(req.hold[h].value) ? req.hold[h].value : initial_values[req.targets.size() + h];
     setup.hold_value.push_back(v);
     setup.scale.push_back(std::max(std::abs(v), 1e-3));
   }
@@ -879,6 +879,8 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
         map.push_back(j);
       }
     }
+    // Holds keep the value of the base setup, not the one the snapped hardware gives.
+    for (size_t h = 0; h < sub.hold.size(); ++h) sub.hold[h].value = setup.hold_value[h];
     sub.mode = SetupMode::development;  // already checked against the adjustables
     sub.time_limit = req.time_limit - elapsed();
     sub.derivative_test = false;

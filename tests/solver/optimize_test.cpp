@@ -225,6 +225,13 @@ TEST(Optimize, ConstraintsAndHoldsAreHonoured) {
   EXPECT_LE(r->constraints[0].achieved, 0.105 + 1e-7);
   EXPECT_NEAR(r->targets[0].achieved, 0.105, 1e-5);  // as close as the constraint allows
   EXPECT_NEAR(r->holds[0].achieved, r->holds[0].initial, 1e-6);
+  // The settable setup too: the spring snaps to its catalogue and the preload makes the held static
+  // travel up again, to the value of the base setup (not the one the snapped spring gives).
+  EXPECT_EQ(r->independents[1].settable, 15000.0);
+  EXPECT_NEAR(r->holds[0].achieved_settable, r->holds[0].initial, 1e-6);
+  EXPECT_TRUE(r->holds[0].satisfied);
+  EXPECT_LE(r->constraints[0].achieved_settable, 0.105 + 1e-7);
+  EXPECT_NE(r->independents[0].settable, r->independents[0].optimized);  // the preload was polished
 }
 
 TEST(Optimize, SnapsToSettableValuesAndReportsHonestTrims) {

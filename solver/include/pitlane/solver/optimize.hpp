@@ -40,6 +40,9 @@ struct Constraint {
 struct Hold {  // keep a quantity at its initial value
   std::string condition;
   std::string quantity;
+  // The value to keep instead (NaN: the value at the base setup). The polish after snapping sets it:
+  // the held value is the one before any change, not the one with the snapped hardware.
+  double value = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct OptimizationRequest {
