@@ -136,9 +136,12 @@ void print_optimize_table(const VehicleDescription& base, const json& r) {
                api::format_display(path, u, number(i, "optimized")), api::format_display(path, u, number(i, "settable")),
                api::workshop(vehicle, after, path, number(i, "initial"), number(i, "settable")));
   }
-  auto measures = [&](const char* title, const json& ms, bool target) {
+  // Targets and holds aim at a value (the head of its column: "target", "held at"); constraints
+  // have bounds.
+  auto measures = [&](const char* title, const json& ms, const char* value_head) {
     if (ms.empty()) return;
-    fmt::print("\n{}{:>38} {:>12} {:>12}\n", title, "initial", "achieved", target ? "target" : "bounds");
+    const bool target = value_head != nullptr;
+    fmt::print("\n{:<12}{:>38} {:>12} {:>12}\n", title, "initial", "achieved", target ? value_head : "bounds");
     for (const auto& m : ms) {
       const std::string quantity = text(m, "quantity");
       const auto q = quantity_by_name(quantity);
@@ -155,8 +158,9 @@ void print_optimize_table(const VehicleDescription& base, const json& r) {
                  m.value("satisfied", false) ? "ok" : "not met");
     }
   };
-  measures("targets", array_of(r, "targets"), true);
-  measures("constraints", array_of(r, "constraints"), false);
+  measures("targets", array_of(r, "targets"), "target");
+  measures("constraints", array_of(r, "constraints"), nullptr);
+  measures("holds", array_of(r, "holds"), "held at");
   const json& sens = array_of(r, "sensitivities");
   if (!sens.empty()) fmt::print("\nsensitivities at the optimum\n");
   for (const auto& s : sens) {

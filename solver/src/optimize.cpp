@@ -960,8 +960,12 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       const double e = std::abs(res.targets[t].achieved - res.targets[t].value) / setup.scale[t];
       if (e > worst_e) {
         worst_e = e;
+        // In SI, like the rest of the API, with the unit said.
+        const auto q = quantity_by_name(res.targets[t].quantity);
+        const Unit u = q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
+        const std::string unit = u == Unit::none ? "" : std::string(" ") + unit_symbol(u);
         worst = res.targets[t].quantity + " at '" + res.targets[t].condition + "' stays " +
-                fmt(res.targets[t].achieved) + " against " + fmt(res.targets[t].value);
+                fmt(res.targets[t].achieved) + unit + " against " + fmt(res.targets[t].value) + unit;
       }
     }
     res.message = "the targets cannot all be reached within the bounds; the closest reachable setup is given (" + worst + ")";

@@ -183,6 +183,30 @@ TEST(cli, optimize_a_paper_case_as_json_and_as_a_table) {
   EXPECT_NE(t.out.find("+1 mm of fork.offset_z gives"), std::string::npos) << t.out;
 }
 
+// Case 4 with its travel kept 5 mm off the end of the stroke and the static sag held: the table
+// has the limit and the hold, each with what the settable setup achieves, in mm.
+TEST(cli, optimize_table_shows_limits_and_holds) {
+  const std::string req = temp_file("limits.json", std::string(R"({"vehicle": ")") + PITLANE_DATA_DIR +
+      R"(/vehicles/reference-sport.json", "conditions": [{"name": "braking", "speed": 50, "ax": -8, "front_brake_share": 1},
+      {"name": "static", "speed": 0}],
+      "independents": [{"path": "fork.spring.preload", "initial": 160, "min": 0, "max": 2000},
+                       {"path": "fork.spring.stiffness", "initial": 20000, "min": 10000, "max": 40000}],
+      "targets": [{"condition": "braking", "quantity": "front_travel", "value": 0.11}],
+      "constraints": [{"condition": "braking", "quantity": "front_travel", "max": 0.105}],
+      "hold": [{"condition": "static", "quantity": "front_travel"}]})");
+  const auto j = nlohmann::json::parse(run("optimize --request " + req + " --json").out);
+  ASSERT_EQ(j["holds"].size(), 1u) << j.dump();
+  EXPECT_TRUE(j["holds"][0]["satisfied"].get<bool>());
+  EXPECT_NE(j["message"].get<std::string>().find(" m against 0.11 m"), std::string::npos) << j["message"];
+  const Process t = run("optimize --request " + req);
+  EXPECT_EQ(t.code, 0);
+  const auto holds = t.out.find("\nholds ");
+  ASSERT_NE(holds, std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("held at", holds), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("front_travel @ static [mm]", holds), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("..105.0   ok"), std::string::npos) << t.out;  // the limit, met
+}
+
 TEST(cli, optimize_refuses_a_bad_request_with_pointers) {
   const std::string bad = temp_file("bad-request.json", R"({"conditions": [{"name": "s", "speed": 0}],
     "independents": [{"path": "frame.mass", "min": 100, "max": 200}], "targets": [{"condition": "s", "quantity": "caster", "value": 0.4}],
