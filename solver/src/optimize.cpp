@@ -616,7 +616,16 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   const size_t rows_n = req.targets.size() + req.hold.size();
   auto aim = [&](size_t k) { return k < req.targets.size() ? req.targets[k].value : setup.hold_value[k - req.targets.size()]; };
   int iterations = 0;
-  if (req.targets.size() <= paths.size()) {
+  // A target whose band lies outside a limit on the same quantity at the same condition cannot be
+  // reached: straight to the closest setup, without the many iterations Ipopt spends proving Phase
+  // A infeasible (21 of 47 on such a case).
+  const bool target_beyond_a_limit = std::any_of(req.targets.begin(), req.targets.end(), [&](const Target& t) {
+    return std::any_of(req.constraints.begin(), req.constraints.end(), [&](const Constraint& c) {
+      return c.condition == t.condition && c.quantity == t.quantity &&
+             (t.value + t.tolerance < c.min || t.value - t.tolerance > c.max);
+    });
+  });
+  if (req.targets.size() <= paths.size() && !target_beyond_a_limit) {
     setup.phase = Phase::smallest_change;
     // Start from the linearised answer: repeated least-norm steps, each the smallest scaled change
     // from the base setup that meets the targets and holds to first order at the current point,
