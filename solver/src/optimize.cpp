@@ -451,10 +451,22 @@ Eigen::VectorXd bounded_least_norm(const Eigen::MatrixXd& J, const Eigen::Vector
   return step;
 }
 
+// d row_k / d z_j for the first `rows` measures (targets, holds, constraints, in that order): the
+// rows of the NLP as Ipopt sees them, grad[k][j] = d measure_k / d p_j scaled by the independents'
+// ranges and the rows' scales.
+Eigen::MatrixXd scaled_jacobian(const std::vector<std::vector<double>>& grad, size_t rows, const std::vector<double>& range,
+                                const std::vector<double>& scale) {
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(range.size()));
+  for (size_t k = 0; k < rows; ++k)
+    for (size_t j = 0; j < range.size(); ++j) J(k, j) = grad[k][j] * range[j] / scale[k];
+  return J;
+}
+
 }  // namespace
 
 Result<OptimizationResult> optimize(const VehicleDescription& base_in, const OptimizationRequest& req) {
   const auto started = Clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - started).count(); };
   std::vector<Issue> issues;
   VehicleDescription base = base_in;
 
@@ -571,7 +583,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       res.trims_before.push_back(solve_trim(*base_model, c));
       if (!res.trims_before.back().ok()) res.message = res.trims_before.back().message;
     }
-    res.time = std::chrono::duration<double>(Clock::now() - started).count();
+    res.time = elapsed();
     return res;
   }
   res.trims_before = ev.trims();
@@ -665,14 +677,10 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
       std::vector<double> q = initial_values;
       constexpr int kLinearisedSteps = 6;
       for (int step = 0; step < kLinearisedSteps && v > 1e-12; ++step) {
-        if (std::chrono::duration<double>(Clock::now() - started).count() > req.time_limit) break;
-        const auto& g = ev.gradients();
-        Eigen::MatrixXd J(rows_n, paths.size());
+        if (elapsed() > req.time_limit) break;
+        const Eigen::MatrixXd J = scaled_jacobian(ev.gradients(), rows_n, range, setup.scale);
         Eigen::VectorXd r(rows_n);
-        for (size_t k = 0; k < rows_n; ++k) {
-          r[k] = (q[k] - band_aim(k)) / setup.scale[k];
-          for (size_t j = 0; j < paths.size(); ++j) J(k, j) = g[k][j] * range[j] / setup.scale[k];
-        }
+        for (size_t k = 0; k < rows_n; ++k) r[k] = (q[k] - band_aim(k)) / setup.scale[k];
         std::vector<bool> held;
         const Eigen::VectorXd y = bounded_least_norm(J, r - J * z, lo, hi, &held);
         std::vector<double> p(paths.size());
@@ -708,11 +716,12 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
         std::vector<double> p(paths.size());
         for (size_t j = 0; j < paths.size(); ++j) p[j] = p0[j] + out.z[j] * range[j];
         kkt = ev.evaluate(p, true);
-        for (size_t j = 0; kkt && j < paths.size(); ++j) {
-          if (side[j] == 0) continue;
-          double m = out.z[j];
-          for (size_t k = 0; k < out.lambda.size(); ++k) m += out.lambda[k] * ev.gradients()[k][j] * range[j] / setup.scale[k];
-          kkt = side[j] < 0 ? m >= -1e-9 : m <= 1e-9;
+        if (kkt) {
+          const Eigen::VectorXd m = Eigen::Map<const Eigen::VectorXd>(out.z.data(), out.z.size()) +
+                                    scaled_jacobian(ev.gradients(), out.lambda.size(), range, setup.scale).transpose() *
+                                        Eigen::Map<const Eigen::VectorXd>(out.lambda.data(), out.lambda.size());
+          for (size_t j = 0; kkt && j < paths.size(); ++j)
+            if (side[j] != 0) kkt = side[j] < 0 ? m[j] >= -1e-9 : m[j] <= 1e-9;
         }
       }
       reached = kkt;
@@ -811,7 +820,6 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   std::vector<double> best_p = p_opt;
   double best_merit = std::numeric_limits<double>::infinity();
   std::vector<std::pair<double, std::vector<double>>> candidates;  // (merit, settable p), every combination
-  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - started).count(); };
   for (size_t code = 0; code < combos; ++code) {
     // The time limit holds here too: the nearest settable values (code 0) are always tried.
     if (code > 0 && elapsed() > req.time_limit) break;
@@ -837,9 +845,10 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   // gradients there, clamped to their bounds), and the best few are polished in that order until
   // one meets every target.
   constexpr size_t kPolished = 4;
-  const bool some_discrete = std::count(discrete.begin(), discrete.end(), true) > 0;
-  const bool some_continuous = std::count(discrete.begin(), discrete.end(), false) > 0;
-  if (some_discrete && some_continuous && best_merit > 0.0 && candidates.size() > 1) {
+  // Polishing needs hardware that was snapped and continuous independents to make up for it.
+  const bool can_polish = std::count(discrete.begin(), discrete.end(), true) > 0 &&
+                          std::count(discrete.begin(), discrete.end(), false) > 0;
+  if (can_polish && best_merit > 0.0 && candidates.size() > 1) {
     std::vector<size_t> cont;
     for (size_t j = 0; j < paths.size(); ++j)
       if (!discrete[j]) cont.push_back(j);
@@ -870,7 +879,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
   }
   std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (size_t c = 0; c < std::min(kPolished, candidates.size()); ++c) {
-    if (!(some_discrete && some_continuous && best_merit > 0.0 && !out.timed_out && elapsed() < 0.5 * req.time_limit)) break;
+    if (!(can_polish && best_merit > 0.0 && !out.timed_out && elapsed() < 0.5 * req.time_limit)) break;
     // Sorted by predicted merit: once even the prediction cannot beat what a polish achieved, stop.
     if (c > 0 && candidates[c].first >= best_merit) break;
     const std::vector<double>& hardware = candidates[c].second;
@@ -979,7 +988,7 @@ Result<OptimizationResult> optimize(const VehicleDescription& base_in, const Opt
     }
     res.message = "the targets cannot all be reached within the bounds; the closest reachable setup is given (" + worst + ")";
   }
-  res.time = std::chrono::duration<double>(Clock::now() - started).count();
+  res.time = elapsed();
   return res;
 }
 

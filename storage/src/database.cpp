@@ -794,7 +794,7 @@ Id Database::record_run(RunRow run) {
 
 Result<Id> Database::record_run_durably(RunRow run) {
   std::unique_lock lock(impl_->runs_mutex);
-  // Not a structured binding: clang 14 (the fuzz and sanitizer compiler) cannot capture one.
+  // Not a structured binding: clang 14 (the fuzz build's compiler) cannot capture one in a lambda.
   const auto enqueued = impl_->enqueue_run(std::move(run), lock);
   const Id id = enqueued.first;
   const std::uint64_t position = enqueued.second;
