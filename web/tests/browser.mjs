@@ -327,13 +327,13 @@ try {
   // Limits and holds: a ceiling on the braking normal trail 2 mm under the target (so the target
   // cannot be reached and the closest setup sits on the ceiling) and the static front travel held.
   await page.click('#opt-add-limit');
-  const limitTr = (await page.$$('#opt-limits-table-body tr')).at(-1);
+  const limitTr = (await page.$$('#opt-limits-body tr')).at(-1);
   await (await limitTr.$('select[id$="-cond"]')).selectOption(brakeName);
   await (await limitTr.$('select[id$="-qty"]')).selectOption('normal_trail');
   const ceiling = Number(goal.toFixed(2)) - 2;
   await (await limitTr.$('input[id$="-max"]')).fill(ceiling.toFixed(2));
   await page.click('#opt-add-hold');
-  const holdTr = (await page.$$('#opt-holds-table-body tr')).at(-1);
+  const holdTr = (await page.$$('#opt-holds-body tr')).at(-1);
   const staticName = track.conditions.find((c) => c.speed === 0).name;
   await (await holdTr.$('select[id$="-cond"]')).selectOption(staticName);
   await (await holdTr.$('select[id$="-qty"]')).selectOption('front_travel');

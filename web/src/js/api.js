@@ -49,17 +49,13 @@ async function request(method, path, body) {
 }
 
 export const api = {
-  get: (path) => request('GET', path),
   post: (path, body) => request('POST', path, body),
-  put: (path, body) => request('PUT', path, body),
 
   quantities: () => request('GET', '/quantities'),
   vehicles: () => request('GET', '/vehicles'),
   setups: (vehicleId) => request('GET', `/vehicles/${vehicleId}/setups`),
   adjustables: (vehicleId) => request('GET', `/vehicles/${vehicleId}/adjustables`),
   tracks: () => request('GET', '/tracks'),
-  track: (id) => request('GET', `/tracks/${id}`),
-  setup: (id) => request('GET', `/setups/${id}`),
   history: (id) => request('GET', `/setups/${id}/history`),
   diff: (a, b) => request('GET', `/setups/${a}/diff/${b}`),
   trim: (body) => request('POST', '/trim', body),

@@ -2,7 +2,7 @@
 // and tyres, contact points, steering axis with caster and normal trail, fork, swingarm, shock and
 // linkage, chain line and squat line, centre of mass; the static attitude drawn faintly behind.
 
-import { formatDisplay, describeCondition } from './units.js';
+import { displayUnit, formatDisplay, describeCondition, quantityLabel } from './units.js';
 
 const NS = 'http://www.w3.org/2000/svg';
 const SCALE = 470; // px per m
@@ -62,7 +62,7 @@ function unleaned(trim) {
   return out;
 }
 
-function drawMachine(svg, trim, ghost, q) {
+function drawMachine(svg, trim, ghost) {
   const pts = unleaned(trim);
   const g = node('g', { class: ghost ? 'ghost' : 'trimmed', id: ghost ? 'bike-static' : 'bike-trimmed' }, svg);
   const fa = xz(pts.front_axle), ra = xz(pts.rear_axle), fc = xz(pts.front_contact), rc = xz(pts.rear_contact);
@@ -205,13 +205,13 @@ function renderFacts(aside, trim, reference, quantities) {
     const r = body.insertRow();
     const th = document.createElement('th');
     th.scope = 'row';
-    th.textContent = name.replace(/_/g, ' ');
+    th.textContent = quantityLabel(name);
     r.append(th);
     r.insertCell().textContent = formatDisplay(trim.quantities[name], q.unit, name);
     r.insertCell().textContent = reference?.status === 'ok' ? formatDisplay(reference.quantities[name], q.unit, name) : '';
     const u = r.insertCell();
     u.className = 'unit';
-    u.textContent = { m: 'mm', rad: 'deg', N: 'N' }[q.unit] ?? q.unit;
+    u.textContent = displayUnit(q.unit, name).unit;
   }
   aside.append(t);
   const roll = trim.quantities.roll ?? 0;
@@ -238,8 +238,8 @@ export function drawBike(svg, aside, { trim, reference, quantities }) {
     svg.dataset.drawn = 'false';
     return;
   }
-  if (reference && reference !== trim && reference.status === 'ok' && reference.points) drawMachine(svg, reference, true, quantities);
-  drawMachine(svg, trim, false, quantities);
+  if (reference && reference !== trim && reference.status === 'ok' && reference.points) drawMachine(svg, reference, true);
+  drawMachine(svg, trim, false);
   svg.dataset.drawn = 'true';
   svg.dataset.condition = trim.condition.name ?? '';
 }

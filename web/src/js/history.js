@@ -64,7 +64,7 @@ async function showDiff() {
         el('td', { text: f(x.from) + (x.from_source === 'vehicle' ? ' (vehicle)' : '') }),
         el('td', { text: f(x.to) + (x.to_source === 'vehicle' ? ' (vehicle)' : '') }),
         el('td', { text: change === null ? '' : (change > 0 ? '+' : '') + formatNumber(change) }),
-        el('td', { class: 'unit', text: du.unit === 'count' ? '' : du.unit })));
+        el('td', { class: 'unit', text: du.unit })));
     }
     if (!d.differences.length) body.append(el('tr', {}, el('td', { colspan: '5', text: 'the two setups set the same values' })));
     table.append(body);
@@ -90,6 +90,8 @@ export function initHistory(state) {
     e.preventDefault();
     showDiff();
   });
+  // The setups were loaded before this view listened: fill the diff's choices now.
+  fillDiffSelects(state);
   onChange((what) => {
     if (what === 'setups' || what === 'setup') fillDiffSelects(state);
     if (what === 'tab:tab-history' || ((what === 'setups' || what === 'setup') && !$('panel-history').hidden)) {

@@ -42,10 +42,11 @@ async function loadVehicle() {
   $('compare').value = state.compareId ? String(state.compareId) : '';
 }
 
-// The trims of one setup at the track's conditions (a failed condition is still a row).
-async function trimsOf(setupId, track) {
+// The trims of one setup at the track's conditions (a failed condition is still a row); with
+// their key points for the drawing (only the current setup is drawn).
+async function trimsOf(setupId, track, points) {
   try {
-    const r = await api.trim({ setup_id: setupId, conditions: track.conditions, points: true });
+    const r = await api.trim({ setup_id: setupId, conditions: track.conditions, points });
     return r.trims;
   } catch (e) {
     if (e.code === 'no_equilibrium' && Array.isArray(e.problem.trims)) return e.problem.trims;
@@ -62,8 +63,8 @@ async function runTrim() {
   try {
     const t0 = performance.now();
     const [a, b] = await Promise.all([
-      trimsOf(state.setupId, track),
-      state.compareId ? trimsOf(state.compareId, track) : Promise.resolve(null),
+      trimsOf(state.setupId, track, true),
+      state.compareId ? trimsOf(state.compareId, track, false) : Promise.resolve(null),
     ]);
     state.trimsA = a;
     state.trimsB = b;
@@ -153,7 +154,6 @@ async function start() {
   try {
     const [{ quantities }, { vehicles }, { tracks }] = await Promise.all([api.quantities(), api.vehicles(), api.tracks()]);
     for (const q of quantities) state.quantities.set(q.name, q);
-    state.vehicles = vehicles;
     state.tracks = tracks;
     state.vehicleId = vehicles[0]?.id ?? null;
     state.trackId = tracks[0]?.id ?? null;

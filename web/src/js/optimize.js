@@ -5,8 +5,7 @@
 
 import { api } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
-import { displayUnit, formatNumber, formatInput, toDisplay, fromDisplay, humanPath } from './units.js';
-import { quantityLabel } from './trim.js';
+import { displayUnit, formatNumber, formatInput, toDisplay, fromDisplay, humanPath, quantityLabel } from './units.js';
 import { state as appState, setupById, currentTrack, onChange, setStatus } from './state.js';
 import { $, el } from './dom.js';
 
@@ -30,17 +29,22 @@ let rows = { independents: [], targets: [], constraints: [], holds: [] };
 
 // An input showing `si` in its display unit, rounded for reading; while it is not edited, the
 // request gets the exact SI value back (siOf), so a target of 0.42 rad stays 0.42 rad.
-function numberInput(id, si, unit, name, label, extra = {}) {
-  const shown = si === null || si === undefined ? '' : formatInput(Number(toDisplay(si, unit, name).toPrecision(5)));
-  const input = el('input', { id, type: 'number', step: 'any', value: shown, 'aria-label': label, class: 'num', ...extra });
-  input.dataset.shown = shown;
+function showSi(input, si, unit, name) {
+  const shown = si === null || si === undefined || Number.isNaN(si) ? '' : formatInput(Number(toDisplay(si, unit, name).toPrecision(5)));
+  input.value = input.dataset.shown = shown;
   if (shown !== '') input.dataset.si = String(si);
+  else delete input.dataset.si;
+}
+function numberInput(id, si, unit, name, label, extra = {}) {
+  const input = el('input', { id, type: 'number', step: 'any', 'aria-label': label, class: 'num', ...extra });
+  showSi(input, si, unit, name);
   return input;
 }
 function siOf(input, unit, name) {
   if (input.dataset.si !== undefined && input.value === input.dataset.shown) return Number(input.dataset.si);
   return input.value.trim() === '' ? NaN : fromDisplay(Number(input.value), unit, name);
 }
+const unitOf = (quantity) => appState.quantities.get(quantity)?.unit;
 
 function currentValue(adj) {
   const values = setupById(appState.setupId)?.values ?? {};
@@ -67,107 +71,59 @@ function buildIndependents() {
     body.append(el('tr', { 'data-path': a.path },
       el('td', {}, on), labelCell,
       el('td', { class: 'now', text: shown(currentValue(a)) }),
-      el('td', {}, min), el('td', {}, max), el('td', { class: 'unit', text: du.unit === 'count' ? '' : du.unit })));
+      el('td', {}, min), el('td', {}, max), el('td', { class: 'unit', text: du.unit })));
     return { adj: a, on, min, max, labelCell };
   });
   table.append(body);
 }
 
-function targetRow(t, i) {
-  const track = currentTrack();
-  const quantityNames = [...appState.quantities.keys()];
-  const q = appState.quantities.get(t.quantity);
-  const unitSpan = el('span', { class: 'unit', text: displayUnit(q?.unit, t.quantity).unit });
-  const on = el('input', { type: 'checkbox', id: `opt-tg-${i}`, checked: true, 'aria-label': 'use this target' });
-  const cond = el('select', { id: `opt-tg-${i}-cond`, 'aria-label': 'condition' });
-  for (const c of track?.conditions ?? []) cond.append(new Option(c.name, c.name));
-  cond.value = t.condition;
-  const qty = el('select', { id: `opt-tg-${i}-qty`, 'aria-label': 'quantity' });
-  for (const n of quantityNames) qty.append(new Option(quantityLabel(n), n));
-  qty.value = t.quantity;
-  const value = numberInput(`opt-tg-${i}-value`, t.value, q?.unit, t.quantity, 'target value');
-  const tol = numberInput(`opt-tg-${i}-tol`, t.tolerance || null, q?.unit, t.quantity, 'tolerance, ±', { placeholder: 'exact' });
-  // The value is shown in the quantity's display unit; a new quantity converts it anew.
-  let shownUnit = q?.unit;
-  qty.addEventListener('change', () => {
-    const nq = appState.quantities.get(qty.value);
-    const si = siOf(value, shownUnit, t.quantity);
-    shownUnit = nq?.unit;
-    unitSpan.textContent = displayUnit(nq?.unit, qty.value).unit;
-    if (Number.isFinite(si)) {
-      value.value = value.dataset.shown = formatInput(Number(toDisplay(si, nq?.unit, qty.value).toPrecision(5)));
-      value.dataset.si = String(si);
-    }
-  });
-  const remove = el('button', { type: 'button', class: 'small', 'aria-label': `remove target ${i + 1}`, text: 'remove' });
-  const tr = el('tr', {}, el('td', {}, on), el('td', {}, cond), el('td', {}, qty), el('td', {}, value), el('td', {}, unitSpan), el('td', {}, tol), el('td', {}, remove));
-  const row = { on, cond, qty, value, tol, tr };
-  remove.addEventListener('click', () => {
-    rows.targets = rows.targets.filter((r) => r !== row);
-    tr.remove();
-  });
-  return row;
-}
+// The rows of the targets, limits and holds tables: whether to use it, one of the track's
+// conditions, a quantity, and number boxes in the quantity's display unit (converted when the
+// quantity changes). Targets: value and tolerance; limits (the quantity within [min, max], either
+// end may be open): lowest and highest; holds (the quantity kept at its value before the change):
+// none. `cells` orders the boxes and the unit after the quantity.
+const ROW_KINDS = {
+  targets: {
+    tag: 'tg', what: 'target', heads: ['target', 'unit', '± tolerance'], cells: ['value', 'unit', 'tol'],
+    boxes: (t) => ({ value: ['target value', t.value], tol: ['tolerance, ±', t.tolerance || null, { placeholder: 'exact' }] }),
+    fresh: { quantity: 'normal_trail', value: 0.09 }, focus: 'value',
+  },
+  constraints: {
+    tag: 'limit', what: 'limit', heads: ['lowest', 'highest', 'unit'], cells: ['min', 'max', 'unit'],
+    boxes: (c) => ({
+      min: ['lowest allowed', Number.isFinite(c.min) ? c.min : null, { placeholder: 'none' }],
+      max: ['highest allowed', Number.isFinite(c.max) ? c.max : null, { placeholder: 'none' }],
+    }),
+    fresh: { quantity: 'front_travel' }, focus: 'max',
+  },
+  holds: { tag: 'hold', what: 'hold', heads: [], cells: [], boxes: () => ({}), fresh: { quantity: 'front_travel' }, focus: 'qty' },
+};
+let nextRow = 0;  // row ids: unique on the page
 
-function buildTargets() {
-  const table = $('opt-targets-table');
-  table.replaceChildren();
-  table.append(el('thead', {}, el('tr', {},
-    el('th', { scope: 'col', text: 'use' }), el('th', { scope: 'col', text: 'condition' }), el('th', { scope: 'col', text: 'quantity' }),
-    el('th', { scope: 'col', text: 'target' }), el('th', { scope: 'col', text: 'unit' }), el('th', { scope: 'col', text: '± tolerance' }),
-    el('th', { scope: 'col', text: '' }))));
-  const body = el('tbody', { id: 'opt-targets-body' });
-  const targets = currentTrack()?.targets ?? [];
-  rows.targets = targets.map((t, i) => targetRow(t, i));
-  for (const r of rows.targets) body.append(r.tr);
-  table.append(body);
-}
-
-function addTarget() {
-  const track = currentTrack();
-  const c = track?.conditions?.[0]?.name ?? '';
-  const row = targetRow({ condition: c, quantity: 'normal_trail', value: 0.09 }, rows.targets.length + Date.now() % 1000);
-  rows.targets.push(row);
-  $('opt-targets-body').append(row.tr);
-  row.value.focus();
-}
-
-// A limit (constraint: the quantity within [min, max], either end may be open) or a hold (the
-// quantity kept at its value before the change) at one of the track's conditions.
-function limitRow(kind, c, i) {
-  const id = `opt-${kind}-${i}`;
-  const track = currentTrack();
-  const q = appState.quantities.get(c.quantity);
-  const unitSpan = el('span', { class: 'unit', text: displayUnit(q?.unit, c.quantity).unit });
-  const on = el('input', { type: 'checkbox', id, checked: true, 'aria-label': kind === 'limit' ? 'use this limit' : 'use this hold' });
+function quantityRow(list, item, number) {
+  const kind = ROW_KINDS[list];
+  const id = `opt-${kind.tag}-${nextRow++}`;
+  const on = el('input', { type: 'checkbox', id, checked: true, 'aria-label': `use this ${kind.what}` });
   const cond = el('select', { id: `${id}-cond`, 'aria-label': 'condition' });
-  for (const tc of track?.conditions ?? []) cond.append(new Option(tc.name, tc.name));
-  cond.value = c.condition;
+  for (const c of currentTrack()?.conditions ?? []) cond.append(new Option(c.name, c.name));
+  cond.value = item.condition;
   const qty = el('select', { id: `${id}-qty`, 'aria-label': 'quantity' });
   for (const n of appState.quantities.keys()) qty.append(new Option(quantityLabel(n), n));
-  qty.value = c.quantity;
-  const cells = [el('td', {}, on), el('td', {}, cond), el('td', {}, qty)];
-  const row = { on, cond, qty, unit: q?.unit };
-  if (kind === 'limit') {
-    row.min = numberInput(`${id}-min`, Number.isFinite(c.min) ? c.min : null, q?.unit, c.quantity, 'lowest allowed', { placeholder: 'none' });
-    row.max = numberInput(`${id}-max`, Number.isFinite(c.max) ? c.max : null, q?.unit, c.quantity, 'highest allowed', { placeholder: 'none' });
-    cells.push(el('td', {}, row.min), el('td', {}, row.max), el('td', {}, unitSpan));
-    qty.addEventListener('change', () => {
-      const nq = appState.quantities.get(qty.value);
-      for (const box of [row.min, row.max]) {
-        const si = siOf(box, row.unit, qty.value);
-        if (!Number.isFinite(si)) continue;
-        box.value = box.dataset.shown = formatInput(Number(toDisplay(si, nq?.unit, qty.value).toPrecision(5)));
-        box.dataset.si = String(si);
-      }
-      row.unit = nq?.unit;
-      unitSpan.textContent = displayUnit(nq?.unit, qty.value).unit;
-    });
-  }
-  const remove = el('button', { type: 'button', class: 'small', 'aria-label': `remove ${kind} ${i + 1}`, text: 'remove' });
-  cells.push(el('td', {}, remove));
-  row.tr = el('tr', {}, ...cells);
-  const list = kind === 'limit' ? 'constraints' : 'holds';
+  qty.value = item.quantity;
+  const row = { on, cond, qty };
+  const boxes = kind.boxes(item);
+  for (const [key, [label, si, extra]] of Object.entries(boxes))
+    row[key] = numberInput(`${id}-${key}`, si, unitOf(item.quantity), item.quantity, label, extra);
+  const unitSpan = el('span', { class: 'unit', text: displayUnit(unitOf(item.quantity), item.quantity).unit });
+  let shown = item.quantity;  // the quantity whose unit the boxes show
+  qty.addEventListener('change', () => {
+    for (const key of Object.keys(boxes)) showSi(row[key], siOf(row[key], unitOf(shown), shown), unitOf(qty.value), qty.value);
+    shown = qty.value;
+    unitSpan.textContent = displayUnit(unitOf(qty.value), qty.value).unit;
+  });
+  const remove = el('button', { type: 'button', class: 'small', 'aria-label': `remove ${kind.what} ${number}`, text: 'remove' });
+  row.tr = el('tr', {}, el('td', {}, on), el('td', {}, cond), el('td', {}, qty),
+    ...kind.cells.map((c) => el('td', {}, c === 'unit' ? unitSpan : row[c])), el('td', {}, remove));
   remove.addEventListener('click', () => {
     rows[list] = rows[list].filter((r) => r !== row);
     row.tr.remove();
@@ -175,27 +131,32 @@ function limitRow(kind, c, i) {
   return row;
 }
 
-function buildLimits() {
-  const build = (kind, tableId, items, heads) => {
-    const table = $(tableId);
-    table.replaceChildren(el('thead', {}, el('tr', {}, ...heads.map((h) => el('th', { scope: 'col', text: h })))));
-    const body = el('tbody', { id: `${tableId}-body` });
-    const built = items.map((c, i) => limitRow(kind, c, i));
-    for (const r of built) body.append(r.tr);
-    table.append(body);
-    return built;
-  };
-  rows.constraints = build('limit', 'opt-limits-table', currentTrack()?.constraints ?? [],
-    ['use', 'condition', 'quantity', 'lowest', 'highest', 'unit', '']);
-  rows.holds = build('hold', 'opt-holds-table', [], ['use', 'condition', 'quantity', '']);
+// The table of `list` (opt-<list>-table, its body opt-<list>-body), one row per item.
+function buildRows(list, tableId, items) {
+  const table = $(tableId);
+  const heads = ['use', 'condition', 'quantity', ...ROW_KINDS[list].heads, ''];
+  table.replaceChildren(el('thead', {}, el('tr', {}, ...heads.map((h) => el('th', { scope: 'col', text: h })))));
+  const body = el('tbody', { id: `${tableId.replace(/-table$/, '')}-body` });
+  rows[list] = items.map((item, i) => quantityRow(list, item, i + 1));
+  for (const r of rows[list]) body.append(r.tr);
+  table.append(body);
 }
 
-function addLimit(kind) {
-  const c = currentTrack()?.conditions?.[0]?.name ?? '';
-  const row = limitRow(kind, { condition: c, quantity: 'front_travel' }, (kind === 'limit' ? rows.constraints : rows.holds).length + Date.now() % 1000);
-  (kind === 'limit' ? rows.constraints : rows.holds).push(row);
-  $(kind === 'limit' ? 'opt-limits-table-body' : 'opt-holds-table-body').append(row.tr);
-  (row.max ?? row.qty).focus();
+function buildTargets() {
+  buildRows('targets', 'opt-targets-table', currentTrack()?.targets ?? []);
+}
+
+function buildLimits() {
+  buildRows('constraints', 'opt-limits-table', currentTrack()?.constraints ?? []);
+  buildRows('holds', 'opt-holds-table', []);
+}
+
+function addRow(list, bodyId) {
+  const kind = ROW_KINDS[list];
+  const row = quantityRow(list, { condition: currentTrack()?.conditions?.[0]?.name ?? '', ...kind.fresh }, rows[list].length + 1);
+  rows[list].push(row);
+  $(bodyId).append(row.tr);
+  row[kind.focus].focus();
 }
 
 // The request (SI) and, for the error display, which input each pointer names.
@@ -214,9 +175,9 @@ function buildRequest() {
   for (const r of rows.targets) {
     if (!r.on.checked) continue;
     const k = targets.length;
-    const q = appState.quantities.get(r.qty.value);
-    const t = { condition: r.cond.value, quantity: r.qty.value, value: siOf(r.value, q?.unit, r.qty.value) };
-    if (r.tol.value.trim() !== '') t.tolerance = siOf(r.tol, q?.unit, r.qty.value);
+    const unit = unitOf(r.qty.value);
+    const t = { condition: r.cond.value, quantity: r.qty.value, value: siOf(r.value, unit, r.qty.value) };
+    if (r.tol.value.trim() !== '') t.tolerance = siOf(r.tol, unit, r.qty.value);
     targets.push(t);
     fields.set(`/targets/${k}`, r.value).set(`/targets/${k}/value`, r.value).set(`/targets/${k}/condition`, r.cond)
       .set(`/targets/${k}/quantity`, r.qty).set(`/targets/${k}/tolerance`, r.tol);
@@ -226,8 +187,8 @@ function buildRequest() {
     if (!r.on.checked) continue;
     const k = constraints.length;
     const c = { condition: r.cond.value, quantity: r.qty.value };
-    if (r.min.value.trim() !== '') c.min = siOf(r.min, r.unit, r.qty.value);
-    if (r.max.value.trim() !== '') c.max = siOf(r.max, r.unit, r.qty.value);
+    if (r.min.value.trim() !== '') c.min = siOf(r.min, unitOf(r.qty.value), r.qty.value);
+    if (r.max.value.trim() !== '') c.max = siOf(r.max, unitOf(r.qty.value), r.qty.value);
     constraints.push(c);
     fields.set(`/constraints/${k}`, { fields: [r.min, r.max], host: r.max }).set(`/constraints/${k}/min`, r.min)
       .set(`/constraints/${k}/max`, r.max).set(`/constraints/${k}/condition`, r.cond).set(`/constraints/${k}/quantity`, r.qty);
@@ -252,7 +213,7 @@ function workshopWords(i, adj, unit, changed) {
   const du = displayUnit(unit, i.path);
   const f = (v) => formatInput(Number(toDisplay(v, unit, i.path).toPrecision(4)));
   const what = adj?.label || humanPath(i.path);
-  return `${what}: ${f(i.initial)} → ${f(i.settable)}${du.unit && du.unit !== 'count' ? ' ' + du.unit : ''}`;
+  return `${what}: ${f(i.initial)} → ${f(i.settable)}${du.unit ? ' ' + du.unit : ''}`;
 }
 
 function renderResult(result) {
@@ -283,7 +244,7 @@ function renderResult(result) {
       el('td', { text: formatNumber(toDisplay(i.initial, unit, i.path)) }),
       el('td', { class: 'after', text: formatNumber(toDisplay(i.settable, unit, i.path)) }),
       el('td', { text: changed ? (d > 0 ? '+' : '') + ds : '0' }),
-      el('td', { class: 'unit', text: du.unit === 'count' ? '' : du.unit }),
+      el('td', { class: 'unit', text: du.unit }),
       el('td', { class: 'workshop', text: workshopWords(i, a, unit, changed) })));
   }
   ch.append(body);
@@ -364,7 +325,7 @@ function renderSensitivities(result, byPath) {
     const per = s.value * qu.factor / pu.factor;
     const text = Number.isFinite(per) ? (per > 0 ? '+' : '') + Number(per.toPrecision(3)) : '—';
     body.append(el('tr', { 'data-path': s.path, 'data-quantity': s.quantity, 'data-condition': s.condition },
-      el('th', { scope: 'row', text: `+1 ${pu.unit && pu.unit !== 'count' ? pu.unit : 'unit'} of ${a?.label || humanPath(s.path)}` }),
+      el('th', { scope: 'row', text: `+1 ${pu.unit || 'unit'} of ${a?.label || humanPath(s.path)}` }),
       el('td', { text: quantityLabel(s.quantity) }), el('td', { text: s.condition }),
       el('td', { class: 'value', text }), el('td', { class: 'unit', text: qu.unit })));
   }
@@ -426,9 +387,9 @@ export function initOptimize(state, actions) {
     e.preventDefault();
     runOptimize();
   });
-  $('opt-add-target').addEventListener('click', addTarget);
-  $('opt-add-limit').addEventListener('click', () => addLimit('limit'));
-  $('opt-add-hold').addEventListener('click', () => addLimit('hold'));
+  $('opt-add-target').addEventListener('click', () => addRow('targets', 'opt-targets-body'));
+  $('opt-add-limit').addEventListener('click', () => addRow('constraints', 'opt-limits-body'));
+  $('opt-add-hold').addEventListener('click', () => addRow('holds', 'opt-holds-body'));
   $('save-form').addEventListener('submit', (e) => {
     e.preventDefault();
     save();

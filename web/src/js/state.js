@@ -3,7 +3,6 @@
 
 export const state = {
   quantities: new Map(), // name -> {name, unit, definition}
-  vehicles: [],
   setups: [],
   tracks: [],
   adjustables: [],
@@ -13,7 +12,6 @@ export const state = {
   trackId: null,
   trimsA: null, // trims of the setup at the track's conditions
   trimsB: null, // of the comparison setup
-  listeners: [],
 };
 
 export function setupById(id) {
@@ -25,12 +23,13 @@ export function currentTrack() {
 }
 
 // fn(what): 'setups', 'setup', 'track', 'trim', 'tab:<tab id>'.
+const listeners = [];
 export function onChange(fn) {
-  state.listeners.push(fn);
+  listeners.push(fn);
 }
 
 export function changed(what) {
-  for (const fn of state.listeners) fn(what);
+  for (const fn of listeners) fn(what);
 }
 
 export function setStatus(text) {

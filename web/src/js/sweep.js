@@ -3,7 +3,7 @@
 
 import { api } from './api.js';
 import { showProblem, clearProblems } from './problems.js';
-import { G, displayUnit, formatNumber, toDisplay } from './units.js';
+import { G, displayUnit, formatNumber, toDisplay, quantityLabel } from './units.js';
 import { onChange } from './state.js';
 import { $ } from './dom.js';
 
@@ -59,10 +59,10 @@ export function plotSweep(container, trims, quantities) {
     fig.className = 'chart';
     fig.dataset.quantity = name;
     const cap = document.createElement('figcaption');
-    cap.textContent = `${name.replace(/_/g, ' ')} [${du.unit || '–'}]`;
+    cap.textContent = `${quantityLabel(name)} [${du.unit || '–'}]`;
     const canvas = document.createElement('canvas');
     canvas.setAttribute('role', 'img');
-    canvas.setAttribute('aria-label', `${name.replace(/_/g, ' ')} against ax, one line per ay`);
+    canvas.setAttribute('aria-label', `${quantityLabel(name)} against ax, one line per ay`);
     fig.append(cap, canvas);
     container.append(fig);
     if (typeof window.Chart === 'undefined') continue;
@@ -117,10 +117,6 @@ export function plotSweep(container, trims, quantities) {
   container.append(legend);
   container.dataset.series = String(series.length);
   container.dataset.points = String(trims.length);
-}
-
-export function chartCount() {
-  return charts.length;
 }
 
 export async function runSweep(state) {

@@ -1,7 +1,7 @@
 // The trim table: quantities down, the track's conditions across, the setup's value beside the
 // comparison setup's and their difference, in engineering units.
 
-import { displayUnit, formatNumber, toDisplay, describeCondition } from './units.js';
+import { displayUnit, formatNumber, toDisplay, describeCondition, quantityLabel } from './units.js';
 import { el } from './dom.js';
 
 // What a race engineer reads first; "all" adds every other quantity the server gives.
@@ -11,10 +11,6 @@ export const MAIN_QUANTITIES = [
   'front_load', 'rear_load', 'front_grip_usage', 'rear_grip_usage', 'front_spring_force', 'rear_spring_force',
   'chain_tension', 'steering_torque',
 ];
-
-export function quantityLabel(name) {
-  return name.replace(/_/g, ' ');
-}
 
 const STATUS_WORDS = {
   wheelie: 'wheelie',

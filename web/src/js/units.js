@@ -13,6 +13,7 @@ const BY_SI = {
   'm/s': { unit: 'km/h', factor: 3.6 },
   'm/s^2': { unit: 'g', factor: 1 / G },
   '1': { unit: '', factor: 1 },
+  count: { unit: '', factor: 1 },  // teeth
 };
 
 // The display unit of a value of SI unit `si`; `name` (a quantity or parameter) for the ratios
@@ -51,16 +52,16 @@ export function formatDisplay(value, si, name = '', digits) {
   return formatNumber(toDisplay(value, si, name), digits);
 }
 
-// "wheelbase [mm]"
-export function labelWithUnit(label, si, name = '') {
-  const u = displayUnit(si, name).unit;
-  return u ? `${label} [${u}]` : label;
-}
 
 // A condition in words: "60 m/s → 216 km/h, ax −0.82 g, ay 0.00 g".
 export function describeCondition(c) {
   const parts = [`${formatNumber(c.speed * 3.6, 0)} km/h`, `ax ${formatNumber(c.ax / G, 2)} g`, `ay ${formatNumber(c.ay / G, 2)} g`];
   return parts.join(', ');
+}
+
+// A quantity's name as people say it: "normal trail".
+export function quantityLabel(name) {
+  return name.replace(/_/g, ' ');
 }
 
 // Parameter paths as people say them when the adjustable has no label.
