@@ -59,11 +59,16 @@ Result<Condition> condition_from_args(const ConditionArgs& args, bool with_accel
 void print_trim_table(std::string_view vehicle_name, const json& trim);
 // Rows of a sweep ({"trims": [...]}'s array) at one speed.
 void print_sweep_table(std::string_view vehicle_name, double speed, const json& trims);
-// An optimisation result (api::optimization_result_to_json's shape) on its base vehicle (units,
-// workshop terms: the settable values are applied to a copy of it).
+// An optimisation result (api::optimization_result_to_json's shape, with each independent's
+// "workshop" wording) on its vehicle (for the parameters' units).
 void print_optimize_table(const VehicleDescription& base, const json& result);
-// The SI unit of a vehicle parameter (Unit::none for a path that is not one).
+// The SI unit of a vehicle parameter (Unit::none for a path that is not one), of a trim quantity.
 Unit unit_of(VehicleDescription& v, const std::string& path);
+Unit quantity_unit(const std::string& name);
+// The string at `key` of a JSON object ("" when it is not one).
+std::string text(const json& j, const char* key);
+// A CSV field (RFC 4180): quoted when it holds a comma, a quote or a line break.
+std::string csv_cell(const std::string& s);
 
 // ---- against a server (remote.cpp) ------------------------------------------------------------
 
@@ -80,8 +85,7 @@ struct StoredIds {
   bool any() const { return vehicle_id || setup_id || track_id; }
 };
 
-int remote_trim(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, bool has_condition,
-                bool as_json);
+int remote_trim(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, bool as_json);
 int remote_sweep(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, const std::string& ax,
                  const std::string& ay, bool as_json, bool as_csv);
 struct RemoteOptimizeArgs {

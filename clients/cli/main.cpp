@@ -5,15 +5,11 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <cstdlib>
 #include <iostream>
-#include <sstream>
 
 #include "pitlane/api/codec.hpp"
-#include "pitlane/api/reference.hpp"
-#include "pitlane/api/units.hpp"
 #include "cli.hpp"
 
 namespace {
@@ -26,13 +22,6 @@ Result<Model> load_model(const std::string& vehicle_path, const std::string& set
   auto v = cli::load_vehicle(vehicle_path, setup_path);
   if (!v) return std::unexpected(v.error());
   return cli::build(v->vehicle, v->overrides);
-}
-
-std::string csv_escape(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 int usage(const std::string& message) {
@@ -165,7 +154,7 @@ int main(int argc, char** argv) {
         return usage("give either --track-id or --speed, --ax and --ay, not both");
       if (!ids.track_id && !(speed_opt->count() && ax_opt->count() && ay_opt->count()))
         return usage("trim needs --speed, --ax and --ay, or --track-id N for a track's conditions");
-      return remote_trim(server, ids, cond, has_condition, as_json);
+      return remote_trim(server, ids, cond, as_json);
     }
     if (sweep->parsed()) return remote_sweep(server, ids, cond, ax_range, ay_range, as_json, as_csv);
     if (!ids.track_id) return usage("optimize on a server needs --track-id N: the track's conditions and targets");
@@ -223,7 +212,7 @@ int main(int argc, char** argv) {
       out += fmt::format("{},{},{},{},{}", r.condition.speed, r.condition.ax, r.condition.ay, status_code(r.status),
                          r.iterations);
       for (int i = 0; i < kQuantityCount; ++i) out += r.ok() ? fmt::format(",{:.10g}", r.quantities[i]) : ",";
-      out += "," + csv_escape(r.message) + "\n";
+      out += "," + csv_cell(r.message) + "\n";
     }
     std::fwrite(out.data(), 1, out.size(), stdout);
     return kExitOk;

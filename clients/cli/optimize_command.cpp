@@ -99,7 +99,8 @@ int run_optimize(const std::string& request_path, bool as_json, bool calibrate, 
     print_error(e, as_json);
     return kExitRefused;
   }
-  const json out = api::optimization_result_to_json(*result);
+  // With each change in workshop terms, as the server gives it.
+  const json out = api::optimization_result_to_json(*result, vehicle->vehicle);
   if (as_json) std::cout << out.dump(2) << "\n";
   else print_optimize_table(vehicle->vehicle, out);
   if (!write_path.empty()) {

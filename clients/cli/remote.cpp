@@ -47,7 +47,7 @@ Result<Endpoint> parse_url(const std::string& url) {
 
 struct Http {
   int status = 0;
-  std::string body, content_type;
+  std::string body;
 };
 
 std::string reason(httplib::Error e, double timeout) {
@@ -92,7 +92,6 @@ class Remote {
   }
 
   std::string url(const std::string& path = "") const { return endpoint_.origin + endpoint_.root + path; }
-  bool as_json() const { return as_json_; }
 
   // Any HTTP answer, or kExitUnreachable. `stream` receives a 2xx body as it arrives.
   std::expected<Http, int> exchange(const std::string& method, const std::string& path, const std::string& body = "",
@@ -109,7 +108,6 @@ class Remote {
     Http out;
     req.response_handler = [&](const httplib::Response& r) {
       out.status = r.status;
-      out.content_type = r.get_header_value("Content-Type");
       return true;
     };
     req.content_receiver = [&](const char* data, std::size_t n, std::uint64_t, std::uint64_t) {
@@ -178,17 +176,6 @@ class Remote {
 // ---- small helpers ----------------------------------------------------------------------------
 
 std::string id_text(const json& j) { return j.is_number_integer() ? std::to_string(j.get<std::int64_t>()) : "-"; }
-std::string str(const json& j, const char* key) {
-  auto it = j.find(key);
-  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
-}
-
-std::string csv_cell(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
 
 // A table of text cells: padded columns for people, or CSV.
 void print_rows(const std::vector<std::string>& head, const std::vector<std::vector<std::string>>& rows, bool csv) {
@@ -234,16 +221,11 @@ std::string display(const std::string& name, Unit si, const json& v) {
   return v.is_number() ? api::format_display(name, si, v.get<double>()) : v.dump();
 }
 
-Unit quantity_unit(const std::string& name) {
-  const auto q = quantity_by_name(name);
-  return q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
-}
-
 // The name of the vehicle a trim ran on, for the table's first line.
 std::string vehicle_name(Remote& remote, std::int64_t vehicle_id) {
   auto v = remote.get("/vehicles/" + std::to_string(vehicle_id));
   if (!v) return "vehicle " + std::to_string(vehicle_id);
-  return str(*v, "name") + " (vehicle " + std::to_string(vehicle_id) + ")";
+  return text(*v, "name") + " (vehicle " + std::to_string(vehicle_id) + ")";
 }
 
 std::expected<std::int64_t, int> vehicle_of(Remote& remote, const StoredIds& ids) {
@@ -266,11 +248,10 @@ std::string on_what(const StoredIds& ids) {
 
 // ---- trim, sweep, optimize --------------------------------------------------------------------
 
-int remote_trim(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, bool has_condition,
-                bool as_json) {
+int remote_trim(const ServerArgs& server, const StoredIds& ids, const ConditionArgs& cond, bool as_json) {
   json body = json::object();
   add_ids(body, ids);
-  if (has_condition) {
+  if (!ids.track_id) {  // the condition of --speed, --ax and --ay
     auto c = condition_from_args(cond, true);
     if (!c) {
       print_error(c.error(), false);
@@ -381,8 +362,8 @@ int remote_optimize(const ServerArgs& server, const StoredIds& ids, const Remote
     std::map<std::string, json> by_path;
     std::string known;
     for (const auto& a : (*adj)["adjustables"]) {
-      by_path[str(a, "path")] = a;
-      known += (known.empty() ? "" : ", ") + str(a, "path");
+      by_path[text(a, "path")] = a;
+      known += (known.empty() ? "" : ", ") + text(a, "path");
     }
     if (!body.contains("independents")) body["independents"] = json::array();
     for (const auto& path : args.free) {
@@ -411,13 +392,13 @@ int remote_optimize(const ServerArgs& server, const StoredIds& ids, const Remote
   const std::string path = "/tracks/" + std::to_string(ids.track_id) + "/optimize";
   auto doc = remote.post(path, body);
   if (!doc) return doc.error();
-  const std::string status = str(*doc, "status");
+  const std::string status = text(*doc, "status");
   const int code = status == "trim_failed" || status == "constraints_infeasible" ? kExitRefused : kExitOk;
   if (as_json) {
     std::cout << doc->dump(2) << "\n";
     return code;
   }
-  // The base vehicle (the stored one with the setup's values) gives units and workshop terms.
+  // The stored vehicle gives the parameters' units (the reply has the workshop terms).
   auto vehicle = remote.get("/vehicles/" + std::to_string(*vid));
   if (!vehicle) return vehicle.error();
   auto base = describe(*vehicle);
@@ -425,16 +406,7 @@ int remote_optimize(const ServerArgs& server, const StoredIds& ids, const Remote
     std::cerr << "pitlane: vehicle " << *vid << " as the server stores it does not read here\n";
     return kExitRefused;
   }
-  if (ids.setup_id) {
-    auto setup = remote.get("/setups/" + std::to_string(ids.setup_id));
-    if (!setup) return setup.error();
-    auto values = api::setup_from_json((*setup)["values"]);
-    if (values) {
-      auto applied = api::apply_setup_json(*base, *values, "/values");
-      if (applied) *base = *applied;
-    }
-  }
-  fmt::print("{} on track {}, {}\n\n", on_what(ids), ids.track_id, str(*vehicle, "name"));
+  fmt::print("{} on track {}, {}\n\n", on_what(ids), ids.track_id, text(*vehicle, "name"));
   print_optimize_table(*base, *doc);
   if (doc->contains("saved_setup_id"))
     fmt::print("\nsaved as setup {} '{}' (version {}, parent {})\n", id_text((*doc)["saved_setup_id"]), args.save_as,
@@ -549,16 +521,16 @@ int ObjectCommands::run(const ServerArgs& server) {
     std::vector<std::vector<std::string>> rows;
     if (kind == Kind::vehicles) {
       head = {"id", "name", "version", "updated"};
-      for (const auto& v : items) rows.push_back({id_text(v["id"]), str(v, "name"), id_text(v["version"]), when(v["updated_at"])});
+      for (const auto& v : items) rows.push_back({id_text(v["id"]), text(v, "name"), id_text(v["version"]), when(v["updated_at"])});
     } else if (kind == Kind::setups) {
       head = {"id", "vehicle", "parent", "name", "version", "author", "updated"};
       for (const auto& v : items)
-        rows.push_back({id_text(v["id"]), id_text(v["vehicle_id"]), id_text(v["parent_id"]), str(v, "name"),
-                        id_text(v["version"]), str(v, "author"), when(v["updated_at"])});
+        rows.push_back({id_text(v["id"]), id_text(v["vehicle_id"]), id_text(v["parent_id"]), text(v, "name"),
+                        id_text(v["version"]), text(v, "author"), when(v["updated_at"])});
     } else {
       head = {"id", "name", "conditions", "targets", "version", "updated"};
       for (const auto& v : items)
-        rows.push_back({id_text(v["id"]), str(v, "name"), std::to_string(v.value("conditions", json::array()).size()),
+        rows.push_back({id_text(v["id"]), text(v, "name"), std::to_string(v.value("conditions", json::array()).size()),
                         std::to_string(v.value("targets", json::array()).size()), id_text(v["version"]),
                         when(v["updated_at"])});
     }
@@ -630,7 +602,7 @@ int ObjectCommands::run(const ServerArgs& server) {
     auto r = remote.call("POST", path, body);
     if (!r) return r.error();
     if (s.as_json) std::cout << r->dump(2) << "\n";
-    else fmt::print("stored {} {} '{}' (version {})\n", noun, id_text((*r)["id"]), str(*r, "name"), id_text((*r)["version"]));
+    else fmt::print("stored {} {} '{}' (version {})\n", noun, id_text((*r)["id"]), text(*r, "name"), id_text((*r)["version"]));
     return kExitOk;
   }
 
@@ -643,7 +615,7 @@ int ObjectCommands::run(const ServerArgs& server) {
     return kExitOk;
   }
   const json& x = *r;
-  fmt::print("{:<12}{}\n{:<12}{}\n{:<12}{}\n", noun, id_text(x["id"]), "name", str(x, "name"), "version", id_text(x["version"]));
+  fmt::print("{:<12}{}\n{:<12}{}\n{:<12}{}\n", noun, id_text(x["id"]), "name", text(x, "name"), "version", id_text(x["version"]));
   fmt::print("{:<12}{}\n{:<12}{}\n", "created", when(x["created_at"]), "updated", when(x["updated_at"]));
   if (kind == Kind::vehicles) {
     auto d = describe(x);
@@ -668,8 +640,8 @@ int ObjectCommands::run(const ServerArgs& server) {
   }
   if (kind == Kind::setups) {
     fmt::print("{:<12}{}\n{:<12}{}\n{:<12}{}\n", "vehicle", id_text(x["vehicle_id"]), "parent", id_text(x["parent_id"]),
-               "author", str(x, "author"));
-    if (!str(x, "notes").empty()) fmt::print("{:<12}{}\n", "notes", str(x, "notes"));
+               "author", text(x, "author"));
+    if (!text(x, "notes").empty()) fmt::print("{:<12}{}\n", "notes", text(x, "notes"));
     std::optional<VehicleDescription> d;
     if (auto v = remote.get("/vehicles/" + id_text(x["vehicle_id"]))) d = describe(*v);
     fmt::print("\nvalues\n");
@@ -686,11 +658,11 @@ int ObjectCommands::run(const ServerArgs& server) {
     return kExitOk;
   }
   // tracks
-  if (!str(x, "notes").empty()) fmt::print("{:<12}{}\n", "notes", str(x, "notes"));
+  if (!text(x, "notes").empty()) fmt::print("{:<12}{}\n", "notes", text(x, "notes"));
   std::vector<std::vector<std::string>> rows;
   for (const auto& c : x.value("conditions", json::array())) {
     const double v = c.value("speed", 0.0), ax = c.value("ax", 0.0), ay = c.value("ay", 0.0);
-    rows.push_back({"  " + str(c, "name"), fmt::format("{:.1f}", v * 3.6), fmt::format("{:.2f}", ax),
+    rows.push_back({"  " + text(c, "name"), fmt::format("{:.1f}", v * 3.6), fmt::format("{:.2f}", ax),
                     fmt::format("{:.3f}", ax / 9.80665), fmt::format("{:.2f}", ay), fmt::format("{:.3f}", ay / 9.80665),
                     fmt::format("{:.2f}", c.value("front_brake_share", 0.5))});
   }
@@ -698,9 +670,9 @@ int ObjectCommands::run(const ServerArgs& server) {
   print_rows({"  name", "speed[km/h]", "ax[m/s2]", "ax[g]", "ay[m/s2]", "ay[g]", "front brake share"}, rows, false);
   rows.clear();
   for (const auto& t : x.value("targets", json::array())) {
-    const std::string q = str(t, "quantity");
+    const std::string q = text(t, "quantity");
     const Unit u = quantity_unit(q);
-    rows.push_back({"  " + str(t, "condition"), with_unit(q, u, true), display(q, u, t.value("value", json())),
+    rows.push_back({"  " + text(t, "condition"), with_unit(q, u, true), display(q, u, t.value("value", json())),
                     t.contains("tolerance") ? display(q, u, t["tolerance"]) : "", t.contains("weight") ? t["weight"].dump() : ""});
   }
   if (!rows.empty()) {
@@ -709,9 +681,9 @@ int ObjectCommands::run(const ServerArgs& server) {
   }
   rows.clear();
   for (const auto& t : x.value("constraints", json::array())) {
-    const std::string q = str(t, "quantity");
+    const std::string q = text(t, "quantity");
     const Unit u = quantity_unit(q);
-    rows.push_back({"  " + str(t, "condition"), with_unit(q, u, true), t.contains("min") ? display(q, u, t["min"]) : "",
+    rows.push_back({"  " + text(t, "condition"), with_unit(q, u, true), t.contains("min") ? display(q, u, t["min"]) : "",
                     t.contains("max") ? display(q, u, t["max"]) : ""});
   }
   if (!rows.empty()) {

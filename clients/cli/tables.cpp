@@ -8,9 +8,25 @@
 
 #include "cli.hpp"
 #include "pitlane/api/units.hpp"
-#include "pitlane/api/workshop.hpp"
 
 namespace pitlane::cli {
+
+std::string text(const json& j, const char* key) {
+  auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+std::string csv_cell(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+Unit quantity_unit(const std::string& name) {
+  const auto q = quantity_by_name(name);
+  return q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
+}
 
 namespace {
 
@@ -19,15 +35,23 @@ double number(const json& j, const char* key, double fallback = std::nan("")) {
   return it != j.end() && it->is_number() ? it->get<double>() : fallback;
 }
 
-std::string text(const json& j, const char* key) {
-  auto it = j.find(key);
-  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+
+// The array or object at `key`, or an empty one (a reference: no copy of a trim's quantities).
+const json& array_of(const json& r, const char* key) {
+  static const json empty = json::array();
+  auto it = r.find(key);
+  return it != r.end() && it->is_array() ? *it : empty;
+}
+const json& object_of(const json& r, const char* key) {
+  static const json empty = json::object();
+  auto it = r.find(key);
+  return it != r.end() && it->is_object() ? *it : empty;
 }
 
 // A quantity of a trim's "quantities" in its display unit ("-" when the trim has none).
 std::string quantity_cell(const json& trim, Q q) {
   const auto& info = quantity_table()[static_cast<int>(q)];
-  const json& qs = trim.contains("quantities") ? trim["quantities"] : json::object();
+  const json& qs = object_of(trim, "quantities");
   auto it = qs.find(std::string(info.name));
   if (it == qs.end() || !it->is_number()) return "-";
   return api::format_display(info.name, info.unit, it->get<double>());
@@ -52,7 +76,7 @@ void print_condition(const json& c) {
 
 void print_trim_table(std::string_view vehicle_name, const json& t) {
   fmt::print("vehicle     {}\n", vehicle_name);
-  print_condition(t.contains("condition") ? t["condition"] : json::object());
+  print_condition(object_of(t, "condition"));
   const std::string status = text(t, "status");
   if (status != "ok") {
     fmt::print("status      {}\n            {}\n", status, text(t, "message"));
@@ -95,7 +119,7 @@ void print_sweep_table(std::string_view vehicle_name, double speed, const json& 
   for (Q q : cols) head += fmt::format(" {:>22}", quantity_label(q, "[", "]"));
   fmt::print("{}\n", head);
   for (const auto& r : trims) {
-    const json& c = r.contains("condition") ? r["condition"] : json::object();
+    const json& c = object_of(r, "condition");
     std::string line = fmt::format("{:>9.2f} {:>9.2f} {:<15}", number(c, "ax", 0), number(c, "ay", 0), text(r, "status"));
     for (Q q : cols) line += fmt::format(" {:>22}", text(r, "status") == "ok" ? quantity_cell(r, q) : "-");
     fmt::print("{}\n", line);
@@ -108,21 +132,8 @@ Unit unit_of(VehicleDescription& v, const std::string& path) {
   return Unit::none;
 }
 
-namespace {
-
-const json& array_of(const json& r, const char* key) {
-  static const json empty = json::array();
-  auto it = r.find(key);
-  return it != r.end() && it->is_array() ? *it : empty;
-}
-
-}  // namespace
-
 void print_optimize_table(const VehicleDescription& base, const json& r) {
-  VehicleDescription vehicle = base;
-  // The optimised vehicle: the base with the settable values (what the optimiser reports on).
-  VehicleDescription after = base;
-  for (const auto& i : array_of(r, "independents")) (void)set_parameter(after, text(i, "path"), number(i, "settable"));
+  VehicleDescription vehicle = base;  // for the parameters' units
 
   fmt::print("status      {} ({} Ipopt iterations, {:.1f} ms)\n            {}\n", text(r, "status"), r.value("iterations", 0),
              number(r, "time", 0) * 1e3, text(r, "message"));
@@ -134,7 +145,7 @@ void print_optimize_table(const VehicleDescription& base, const json& r) {
     const std::string label = path + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
     fmt::print("  {:<36} {:>12} {:>12} {:>12}   {}\n", label, api::format_display(path, u, number(i, "initial")),
                api::format_display(path, u, number(i, "optimized")), api::format_display(path, u, number(i, "settable")),
-               api::workshop(vehicle, after, path, number(i, "initial"), number(i, "settable")));
+               text(i, "workshop"));
   }
   // Targets and holds aim at a value (the head of its column: "target", "held at"); constraints
   // have bounds.
@@ -144,8 +155,7 @@ void print_optimize_table(const VehicleDescription& base, const json& r) {
     fmt::print("\n{:<12}{:>38} {:>12} {:>12}\n", title, "initial", "achieved", target ? value_head : "bounds");
     for (const auto& m : ms) {
       const std::string quantity = text(m, "quantity");
-      const auto q = quantity_by_name(quantity);
-      const Unit u = q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
+      const Unit u = quantity_unit(quantity);
       const auto du = api::display_unit_for(quantity, u);
       const std::string label =
           quantity + " @ " + text(m, "condition") + (du.symbol.empty() ? "" : " [" + std::string(du.symbol) + "]");
@@ -167,8 +177,7 @@ void print_optimize_table(const VehicleDescription& base, const json& r) {
     const std::string path = text(s, "path"), quantity = text(s, "quantity");
     const Unit pu = unit_of(vehicle, path);
     const auto pdu = api::display_unit(pu);
-    const auto q = quantity_by_name(quantity);
-    const Unit qu = q ? quantity_table()[static_cast<int>(*q)].unit : Unit::none;
+    const Unit qu = quantity_unit(quantity);
     const auto qdu = api::display_unit_for(quantity, qu);
     // per display unit of the parameter: d(display q) / d(display p)
     const double per = number(s, "value") * qdu.factor / pdu.factor;
