@@ -3,7 +3,8 @@
 # (127.0.0.1:8080, ./pitlane.db created and seeded with the reference bike on first start).
 # With arguments, runs the command-line client instead: ./run.sh trim --speed 60 --ax -8 --ay 0
 set -euo pipefail
-source "$(dirname "$0")/scripts/setup.sh"
+# The set-up and build report goes to stderr: the client's output (--json, --csv) stays pipeable.
+source "$(dirname "$0")/scripts/setup.sh" >&2
 if (($#)); then
   exec "$PITLANE_BUILD/clients/cli/pitlane" "$@"
 fi
