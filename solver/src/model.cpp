@@ -560,6 +560,7 @@ Result<Model> rebuild_model(const Model& previous, const VehicleDescription& veh
     const std::string message = issues[0].message;  // before the issues are moved into the error
     return fail("invalid_vehicle", message, std::move(issues));
   }
+  m.trim_seed = previous.trim_seed;  // a nearby vehicle's: only a first matrix, checked as it is used
   return m;
 }
 
@@ -572,6 +573,7 @@ Result<Model> build_model(const VehicleDescription& vehicle) {
   }
   Model m = basic_model(vehicle);
   rear_setup(m, issues);
+  m.trim_seed = make_trim_seed(m);
   return m;
 }
 

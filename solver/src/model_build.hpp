@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <vector>
 
@@ -10,6 +11,10 @@
 #include "pitlane/solver/model.hpp"
 
 namespace pitlane {
+
+// The model's trim seed (ModelT::trim_seed): its trim at rest linearised; null where it has none
+// (trim.cpp).
+std::shared_ptr<const TrimSeed> make_trim_seed(const Model& m);
 
 template <class S>
 S sprocket_radius(int teeth, const S& pitch) {

@@ -385,6 +385,14 @@ Pose<T, S> pose_of(const ModelT<S>& m, const Configuration<T>& q) {
   return p;
 }
 
+// The two tyres' contacts at a pose (front, rear): their geometry and radial loads.
+template <class T, class S>
+std::pair<Contact<T>, Contact<T>> contacts_of(const ModelT<S>& m, const Pose<T, S>& ps) {
+  const bool torsion = m.flex[flex_swingarm_torsion].present;
+  return {contact_at(ps.p_fw, ps.af_w, m.front_radius, m.front_crown, m.description.front_tire),
+          contact_at(ps.p_rw, torsion ? ps.ar_w : ps.ey_w, m.rear_radius, m.rear_crown, m.description.rear_tire)};
+}
+
 template <class T, class S, class A, class Closure>
 void balance(const ModelT<S>& m, const Configuration<T>& q, const Pose<T, S>& ps, const Motion<T, A>& mo,
              Closure& closure, std::array<T, kSpeeds>& res, Outputs<T>* out,
@@ -603,8 +611,8 @@ void balance(const ModelT<S>& m, const Configuration<T>& q, const Pose<T, S>& ps
   // the closure gives there.
   const Vec3<T> af = ps.af_w;
   const Vec3<T> ar = torsion ? ps.ar_w : ey_w;
-  const Contact<T> cf = contact_at(p_fw, af, m.front_radius, m.front_crown, d.front_tire);
-  const Contact<T> cr = contact_at(p_rw, ar, m.rear_radius, m.rear_crown, d.rear_tire);
+  const std::pair<Contact<T>, Contact<T>> contacts = contacts_of(m, ps);
+  const Contact<T>&cf = contacts.first, &cr = contacts.second;
   const TireState<T> tf = closure.tire(0, cf, fb_vel(cf.contact), g, u.spin_front, du.spin_front);
   const TireState<T> tr = closure.tire(1, cr, rt_vel(cr.contact), g, u.spin_rear, du.spin_rear);
 

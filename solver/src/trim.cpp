@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "equilibrium.hpp"
+#include "model_build.hpp"
 
 namespace pitlane {
 
@@ -85,6 +86,7 @@ double sum_sq(const std::array<double, kUnknowns>& r) {
 
 struct NewtonOutcome {
   bool converged = false;
+  bool seeded = false;  // started from the model's trim seed
   int iterations = 0;  // steps, Newton and chord
   int jacobians = 0;   // exact Jacobians evaluated
   double residual = 0.0;
@@ -92,10 +94,13 @@ struct NewtonOutcome {
 
 // Newton's method with the exact Jacobian, a step limit and a backtracking line search on |r|^2.
 // A factorised Jacobian, kept between iterations and, through TrimWorkspace, between solves.
+// `inv` is the inverse of the exact Jacobian when set, then improved by Broyden's updates along the
+// steps taken with it (`jac` and the stiff block stay the exact ones).
 struct Linearisation {
   bool valid = false;
   double mode = 1.0;
   Mat jac;
+  Mat inv;
   Eigen::PartialPivLU<Mat> lu;
   Eigen::PartialPivLU<Eigen::Matrix4d> block_lu;
 
@@ -103,19 +108,41 @@ struct Linearisation {
     jac = j;
     mode = m;
     lu.compute(jac);
+    inv = lu.inverse();
     Eigen::Matrix4d block;
     for (int i = 0; i < 4; ++i)
       for (int k = 0; k < 4; ++k) block(i, k) = jac(kStiffRows[i], kStiffCols[k]);
     block_lu.compute(block);
     valid = true;
   }
+  // Broyden's ("good") update of the inverse for the scaled step `step` that changed the residual
+  // by `change`: afterwards inv * change = step, and inv is unchanged on directions orthogonal
+  // to inv^T step.
+  void update(const Vec& step, const Vec& change) {
+    const Vec h = inv * change;
+    const double denom = step.dot(h);
+    if (!(std::abs(denom) > 1e-12 * step.norm() * h.norm())) return;
+    inv += ((step - h) / denom) * (step.transpose() * inv);
+  }
 };
 
 // Newton's method with the exact Jacobian, a step limit and a line search. A Jacobian is reused
 // for the next step (a chord step, costing a residual instead of a Jacobian) while the residual
 // contracts fast; as soon as a chord step contracts less than halfway, the Jacobian is refreshed.
+}  // namespace
+
+// The model's linearisations at rest (see ModelT::trim_seed), one per effort mode.
+struct TrimSeed {
+  Linearisation drive, brake;
+  const Linearisation& in_mode(double mode) const { return mode >= 0.0 ? drive : brake; }
+};
+
+namespace {
+
+constexpr double kKeep = 0.5;  // a step contracting the residual below this keeps its matrix
+
 NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt, double mode,
-                             Linearisation& lin) {
+                             Linearisation& lin, bool allow_seed) {
   const Vec scale = unknown_scales(m);
   std::array<double, kUnknowns> r{};
   residual_double(m, c, x, r, nullptr, mode);
@@ -135,12 +162,21 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
     fresh = true;
     ++out.jacobians;
   };
-  if (!lin.valid || lin.mode != mode) refresh();
+  if (!lin.valid || lin.mode != mode) {
+    if (allow_seed && m.trim_seed && c.ay == 0.0) {
+      // Straight running: its steps are chord steps, kept only while they contract. (In a turn the
+      // speed's terms, absent at rest, couple the lean into every balance: the seed would not serve.)
+      lin = m.trim_seed->in_mode(mode);
+      out.seeded = true;
+    } else {
+      refresh();
+    }
+  }
   int stalls = 0;
   for (int it = 0; it < opt.max_iterations; ++it) {
     Vec rv;
     for (int i = 0; i < kUnknowns; ++i) rv[i] = r[i];
-    Vec dz = -lin.lu.solve(rv);
+    Vec dz = -(lin.inv * rv);
     if (!dz.allFinite()) {
       if (fresh) return out;
       refresh();
@@ -203,6 +239,11 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
     // from an easier condition instead of burning iterations.
     stalls = alpha < 1e-2 ? stalls + 1 : 0;
     if (stalls >= 4) return out;
+    Vec step, change;
+    for (int i = 0; i < kUnknowns; ++i) {
+      step[i] = (trial[i] - x[i]) / scale[i];
+      change[i] = rt[i] - r[i];
+    }
     x = trial;
     r = rt;
     f = ft;
@@ -211,9 +252,14 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
       out.converged = true;
       return out;
     }
-    // Keep this Jacobian for chord steps while the residual contracts well with it.
-    if (contraction < 0.25 && alpha == 1.0) fresh = false;
-    else refresh();
+    // Keep this Jacobian, with Broyden's update along the step, while the residual contracts well
+    // with it.
+    if (contraction < kKeep && alpha == 1.0) {
+      lin.update(step, change);
+      fresh = false;
+    } else {
+      refresh();
+    }
   }
   return out;
 }
@@ -226,10 +272,22 @@ NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const Tri
   Linearisation local;
   Linearisation& lin = cache ? *cache : local;
   const double mode = mode_of(x);
-  NewtonOutcome out = newton_in_mode(m, c, x, opt, mode, lin);
+  const TrimState start = x;
+  NewtonOutcome out = newton_in_mode(m, c, x, opt, mode, lin, true);
+  if (!out.converged && out.seeded) {
+    // The seed's steps led somewhere Newton does not converge from (a stiff spring's kink, a far
+    // condition): once more from the estimate, with exact Jacobians only.
+    x = start;
+    lin.valid = false;
+    const NewtonOutcome exact = newton_in_mode(m, c, x, opt, mode, lin, false);
+    out.converged = exact.converged;
+    out.iterations += exact.iterations;
+    out.jacobians += exact.jacobians;
+    out.residual = exact.residual;
+  }
   if (out.converged && mode_of(x) != mode) {
     TrimState again = x;
-    const NewtonOutcome second = newton_in_mode(m, c, again, opt, mode_of(x), lin);
+    const NewtonOutcome second = newton_in_mode(m, c, again, opt, mode_of(x), lin, true);
     if (second.converged && mode_of(again) == mode_of(x)) {
       x = again;
       out.iterations += second.iterations;
@@ -301,22 +359,24 @@ TrimState initial_guess(const Model& m, const Condition& c) {
   // turn a micrometre of height into newtons.
   const double kf = d.front_tire.radial_stiffness, kr = d.rear_tire.radial_stiffness;
   {
+    // The loads are the tyres' radial springs at the pose alone: no balance is evaluated.
+    auto loads = [&](const TrimState& s) {
+      const auto ct = eq::contacts_of(m, eq::pose_of(m, eq::configuration_of(s)));
+      return std::pair<double, double>{ct.first.load, ct.second.load};
+    };
     const double e = 1e-6;
-    eq::Outputs<double> o0, oh, op;
-    std::array<double, kUnknowns> r{};
     TrimState xh = x, xp = x;
     xh[u_pivot_height] += e;
     xp[u_pitch] += e;
-    residual_double(m, c, x, r, &o0);
-    residual_double(m, c, xh, r, &oh);
-    residual_double(m, c, xp, r, &op);
-    const double a11 = (oh.front_load - o0.front_load) / (kf * e), a12 = (op.front_load - o0.front_load) / (kf * e);
-    const double a21 = (oh.rear_load - o0.rear_load) / (kr * e), a22 = (op.rear_load - o0.rear_load) / (kr * e);
+    auto l0 = loads(x);
+    const auto lh = loads(xh), lp = loads(xp);
+    const double a11 = (lh.first - l0.first) / (kf * e), a12 = (lp.first - l0.first) / (kf * e);
+    const double a21 = (lh.second - l0.second) / (kr * e), a22 = (lp.second - l0.second) / (kr * e);
     const double det = a11 * a22 - a12 * a21;
     // Chord iterations with the derivatives of the first point.
     for (int k = 0; k < 4 && std::abs(det) > 1e-9; ++k) {
-      if (k > 0) residual_double(m, c, x, r, &o0);
-      const double f1 = (o0.front_load - nf) / kf, f2 = (o0.rear_load - nr) / kr;
+      if (k > 0) l0 = loads(x);
+      const double f1 = (l0.first - nf) / kf, f2 = (l0.second - nr) / kr;
       if (std::abs(f1) + std::abs(f2) < 1e-9) break;
       x[u_pivot_height] -= (a22 * f1 - a12 * f2) / det;
       x[u_pitch] -= (-a21 * f1 + a11 * f2) / det;
@@ -1036,6 +1096,22 @@ TrimResult solve_trim(const Model& m, const Condition& c, const TrimOptions& opt
   res.iterations += work.iterations;
   res.jacobians += work.jacobians;
   return res;
+}
+
+std::shared_ptr<const TrimSeed> make_trim_seed(const Model& m) {
+  if (is_idealised(m)) return nullptr;
+  const TrimResult rest = solve_trim(m, Condition{});
+  if (!rest.ok()) return nullptr;
+  auto seed = std::make_shared<TrimSeed>();
+  const Vec scale = unknown_scales(m);
+  for (const double mode : {1.0, -1.0}) {
+    Vec r;
+    Mat j;
+    residual_jacobian(m, Condition{}, rest.state, scale, r, j, mode);
+    if (!j.allFinite()) return nullptr;
+    (mode > 0.0 ? seed->drive : seed->brake).set(j, mode);
+  }
+  return seed;
 }
 
 std::vector<double> axis_values(const SweepAxis& a) {

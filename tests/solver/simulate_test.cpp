@@ -72,7 +72,13 @@ TEST(Simulate, SmallPerturbationsEvolveAtTheEigenvalues) {
 void perturbations_evolve_at_the_eigenvalues(const VehicleDescription& vehicle) {
   const Model m = model_of(vehicle);
   const StateLayout L = state_layout(m);
-  const TrimResult trim = solved(m, condition(40.0, 0.0, 0.0));
+  // The equilibrium to 1e-12 rather than the trim's default 1e-9: the bounce's start decays to
+  // ~1e-7 of a state's scale in the window measured, and an equilibrium off by the default
+  // tolerance's state error (its residual through the stiff tyres' and springs' Jacobian) would
+  // offset the projection by a few per cent of that.
+  TrimOptions exact;
+  exact.tolerance = 1e-12;
+  const TrimResult trim = solved(m, condition(40.0, 0.0, 0.0), exact);
   auto lin = linearise(m, trim);
   ASSERT_TRUE(lin.has_value());
   const int n = lin->n;

@@ -117,6 +117,26 @@ TEST(Convergence, WarmStartFromANeighbourTakesFewIterations) {
     EXPECT_NEAR(b.quantities[i], cold.quantities[i], agreement(m, i, cold.quantities[i]));
 }
 
+// The model's seed (its trim at rest linearised) starts a straight-running trim's chord and
+// Broyden steps in place of an exact Jacobian; the answers are those of exact Jacobians from the
+// estimate, within the solver's tolerance, and a steady straight run needs no Jacobian of its own.
+TEST(Convergence, TheSeedAtRestGivesTheTrimsOfExactJacobians) {
+  const Model m = model_of(reference_vehicle());
+  ASSERT_NE(m.trim_seed, nullptr);
+  Model exact = m;
+  exact.trim_seed = nullptr;
+  for (const Condition& c : {condition(0, 0, 0), condition(40, 0, 0), condition(20, 3, 0), condition(60, -8, 0, 1.0),
+                             condition(50, -6, 0, 0.5, 0.3), condition(30, 5, 6)}) {
+    SCOPED_TRACE("speed " + std::to_string(c.speed) + " ax " + std::to_string(c.ax) + " ay " + std::to_string(c.ay));
+    const TrimResult seeded = solved(m, c), plain = solved(exact, c);
+    EXPECT_LT(seeded.residual, 1e-9);
+    for (int i = 0; i < kQuantityCount; ++i)
+      EXPECT_NEAR(seeded.quantities[i], plain.quantities[i], agreement(m, i, plain.quantities[i])) << quantity_table()[i].name;
+    if (c.ay == 0.0 && c.ax == 0.0) EXPECT_EQ(seeded.jacobians, 0);
+    EXPECT_LE(seeded.jacobians, plain.jacobians);
+  }
+}
+
 TEST(Sweep, ContinuationGivesTheSameTrimsAsColdSolves) {
   const Model m = model_of(reference_vehicle());
   Condition base = condition(35, 0, 0, 0.9);

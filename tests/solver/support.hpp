@@ -107,8 +107,8 @@ inline Condition condition(double speed, double ax, double ay, double front_shar
   return c;
 }
 
-inline TrimResult solved(const Model& m, const Condition& c) {
-  TrimResult t = solve_trim(m, c);
+inline TrimResult solved(const Model& m, const Condition& c, const TrimOptions& options = {}) {
+  TrimResult t = solve_trim(m, c, options);
   EXPECT_TRUE(t.ok()) << "speed " << c.speed << " ax " << c.ax << " ay " << c.ay << ": " << t.message;
   return t;
 }

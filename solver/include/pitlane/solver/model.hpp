@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <map>
 #include <optional>
 #include <string>
@@ -43,6 +44,8 @@ struct FlexJointT {
 
 // Everything the equilibrium needs, in SI, computed once from the description. Templated on the
 // scalar of the parameters: double for trims, dual numbers for exact sensitivities to parameters.
+struct TrimSeed;
+
 template <class S>
 struct ModelT {
   VehicleDescriptionT<S> description;
@@ -96,6 +99,11 @@ struct ModelT {
   bool has_rider_body = false;
   BodyDataT<S> rider_body;  // frame coordinates and axes
   Vec3T<S> rider_hinge;
+
+  // The trim's equations linearised at rest, in both effort modes (trim.cpp): the first matrix of
+  // a trim's Newton iterations where no neighbouring solution gives one. Null where there is no
+  // trim at rest (and in models of dual numbers).
+  std::shared_ptr<const TrimSeed> trim_seed;
 };
 using Model = ModelT<double>;
 
