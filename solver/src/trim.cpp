@@ -321,11 +321,20 @@ TrimState initial_guess(const Model& m, const Condition& c) {
   const double b = mx - rear_axle_x;
   const double h = 0.55;
   const double vert = g;
-  const double drag = 0.5 * d.aero.air_density * c.speed * c.speed * d.aero.cda;
-  const double long_force = mass * c.ax + drag;
-  double nf = mass * (vert * b - c.ax * h) / p;
-  nf = std::clamp(nf, 0.1 * mass * g, 0.9 * mass * g);
-  const double nr = mass * g - nf;
+  const double dyn = 0.5 * d.aero.air_density * c.speed * c.speed;
+  const double drag = dyn * d.aero.cda, lift = dyn * d.aero.cla;
+  const double rolling =
+      c.speed > 0.0 ? 0.5 * mass * g * (d.front_tire.rolling_resistance + d.rear_tire.rolling_resistance) : 0.0;
+  const double long_force = mass * c.ax + drag + rolling;
+  // Moments about the rear contact: the weight and the inertial force at the centre of mass, the
+  // drag at the centre of pressure's height and the lift at its distance ahead of the rear axle
+  // (frame coordinates are from the swingarm pivot, here at its height at full extension).
+  const double cp_height = m.rear_radius + ar * std::sin(sw) + d.aero.center.z;
+  const double cp_ahead = d.aero.center.x - rear_axle_x;
+  const double supported = mass * g - lift;
+  double nf = (mass * (vert * b - c.ax * h) - drag * cp_height - lift * cp_ahead) / p;
+  nf = std::clamp(nf, 0.1 * supported, 0.9 * supported);
+  const double nr = supported - nf;
   const double cl = std::cos(lean);
   auto travel = [](const Spring& s, double force, double stroke) {
     return std::clamp((force - s.preload) / s.stiffness, 0.0, 0.9 * stroke);
