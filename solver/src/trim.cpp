@@ -267,13 +267,15 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
 // Newton in the mode the starting effort implies; when the converged effort has the other sign
 // (drive needed where braking was guessed, or the reverse), once more in the other mode. Where both
 // disagree the effort is zero to within the tolerance and either answer is the same.
+// `seeded`: a cold solve's first attempt may start from the model's seed (continuation's solves,
+// near limits where many do not converge, start from exact Jacobians).
 NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt,
-                     Linearisation* cache = nullptr) {
+                     Linearisation* cache = nullptr, bool seeded = false) {
   Linearisation local;
   Linearisation& lin = cache ? *cache : local;
   const double mode = mode_of(x);
   const TrimState start = x;
-  NewtonOutcome out = newton_in_mode(m, c, x, opt, mode, lin, true);
+  NewtonOutcome out = newton_in_mode(m, c, x, opt, mode, lin, seeded);
   if (!out.converged && out.seeded) {
     // The seed's steps led somewhere Newton does not converge from (a stiff spring's kink, a far
     // condition): once more from the estimate, with exact Jacobians only.
@@ -287,7 +289,7 @@ NewtonOutcome newton(const Model& m, const Condition& c, TrimState& x, const Tri
   }
   if (out.converged && mode_of(x) != mode) {
     TrimState again = x;
-    const NewtonOutcome second = newton_in_mode(m, c, again, opt, mode_of(x), lin, true);
+    const NewtonOutcome second = newton_in_mode(m, c, again, opt, mode_of(x), lin, seeded);
     if (second.converged && mode_of(again) == mode_of(x)) {
       x = again;
       out.iterations += second.iterations;
@@ -336,8 +338,16 @@ TrimState initial_guess(const Model& m, const Condition& c) {
   nf = std::clamp(nf, 0.1 * supported, 0.9 * supported);
   const double nr = supported - nf;
   const double cl = std::cos(lean);
-  auto travel = [](const Spring& s, double force, double stroke) {
-    return std::clamp((force - s.preload) / s.stiffness, 0.0, 0.9 * stroke);
+  // An element's travel carrying `force`. Below its preload it sits on its top-out stop, at the
+  // stop's own equilibrium (the stop's rounded ramp inverted), so that Newton starts on the stop's
+  // stiffness rather than at its kink, where a step on the spring's rate alone would overshoot
+  // deep into the stop.
+  auto travel = [](const Spring& s, const BumpStops& st, double force, double stroke) {
+    if (force >= s.preload || !(st.top_out_stiffness > 0.0))
+      return std::clamp((force - s.preload) / s.stiffness, 0.0, 0.9 * stroke);
+    const double r = (s.preload - force) / st.top_out_stiffness;
+    const double kr = suspension::kRound;
+    return -std::min(r < 0.5 * kr ? std::sqrt(2.0 * kr * r) : r + 0.5 * kr, 0.01);
   };
   {
     // On the travel: the load through the axle's rise per unit travel (cos e along a fork's legs);
@@ -349,10 +359,11 @@ TrimState initial_guess(const Model& m, const Condition& c) {
     const double moving = m.front_unsprung.mass + d.front_wheel.mass + (k0.fixed_pivot ? 0.0 : m.front_assembly.mass);
     const double leg_force = (nf / cl) * rise - moving * g;
     const double ratio = k0.element_ratio;
-    x[u_fork_travel] = std::clamp(travel(d.fork.spring, leg_force / ratio, m.front_element_stroke) / ratio, 0.0, 0.9 * d.fork.stroke);
+    x[u_fork_travel] =
+        std::clamp(travel(d.fork.spring, d.fork.stops, leg_force / ratio, m.front_element_stroke) / ratio, -0.01, 0.9 * d.fork.stroke);
   }
   // Rear: a motion ratio of about 2 from wheel to shock.
-  const double shock_travel = travel(d.shock.spring, 2.0 * (nr / cl - d.rear_wheel.mass * g), d.shock.stroke);
+  const double shock_travel = travel(d.shock.spring, d.shock.stops, 2.0 * (nr / cl - d.rear_wheel.mass * g), d.shock.stroke);
   const double wheel_travel = 2.0 * shock_travel;
   x[u_swingarm_angle] = std::asin(std::clamp(std::sin(sw) + wheel_travel / ar, -0.9, 0.9));
   const double pen_r = (nr / cl) / d.rear_tire.radial_stiffness;
@@ -986,7 +997,7 @@ TrimResult solve(const Model& m, const Condition& c, const TrimOptions& opt, con
   Work work;
   TrimState x = guess ? *guess : warm ? *warm : initial_guess(m, c);
   if (lin && !warm) lin->valid = false;
-  NewtonOutcome nt = newton(m, c, x, opt, lin);
+  NewtonOutcome nt = newton(m, c, x, opt, lin, !warm && !guess);
   work.add(nt);
   if (nt.converged && !plausible(x)) nt.converged = false;
 
