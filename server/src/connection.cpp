@@ -23,6 +23,7 @@ constexpr std::chrono::milliseconds kStopGrace{1500};     // a reply being writt
 constexpr std::chrono::milliseconds kLinger{1000};
 constexpr std::size_t kLingerBytes = 64u << 20;
 constexpr std::size_t kBufferSize = 16u << 10;
+constexpr std::size_t kOutBufferSize = 16u << 10;
 constexpr std::size_t kLoggedRequestLine = 200;
 
 int poll_ms(Clock::time_point until) {
@@ -50,7 +51,9 @@ std::string address_text(const sockaddr_storage& a, int& port) {
 ConnectionStream* current_connection() { return t_connection; }
 
 ConnectionStream::ConnectionStream(int fd, const ConnectionLimits& limits, const StopSignal& stop)
-    : fd_(fd), limits_(limits), stop_signal_(stop), buf_(kBufferSize) {}
+    : fd_(fd), limits_(limits), stop_signal_(stop), buf_(kBufferSize) {
+  out_.reserve(kOutBufferSize);
+}
 
 bool ConnectionStream::is_readable() const {
   if (pos_ < len_) return true;
@@ -66,6 +69,9 @@ bool ConnectionStream::is_writable() const {
 
 ssize_t ConnectionStream::fill() {
   pos_ = len_ = 0;
+  // A reply still buffered goes out before the wait for more of the request (an interim
+  // "100 Continue", or a reply the client must read before it sends on).
+  if (!out_.empty()) (void)flush();
   for (;;) {
     if (stop_signal_.stopping) {
       stop_ = ReadStop::stopping;
@@ -75,14 +81,7 @@ ssize_t ConnectionStream::fill() {
       stop_ = ReadStop::deadline;
       return -1;
     }
-    pollfd p{fd_, POLLIN, 0};
-    const int r = ::poll(&p, 1, poll_ms(deadline_));
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      stop_ = ReadStop::error;
-      return -1;
-    }
-    if (r == 0) continue;
+    // What has arrived is taken at once; poll(2) only when nothing has (one system call a read).
     const ssize_t n = ::recv(fd_, buf_.data(), buf_.size(), MSG_DONTWAIT);
     if (n > 0) {
       len_ = static_cast<std::size_t>(n);
@@ -92,9 +91,17 @@ ssize_t ConnectionStream::fill() {
       stop_ = ReadStop::closed;
       return 0;
     }
-    if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
-    stop_ = ReadStop::error;
-    return -1;
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) {
+      stop_ = ReadStop::error;
+      return -1;
+    }
+    pollfd p{fd_, POLLIN, 0};
+    const int r = ::poll(&p, 1, poll_ms(deadline_));
+    if (r < 0 && errno != EINTR) {
+      stop_ = ReadStop::error;
+      return -1;
+    }
   }
 }
 
@@ -142,6 +149,33 @@ ssize_t ConnectionStream::write(const char* ptr, std::size_t size) {
     write_started_ = Clock::now();
     write_deadline_ = write_started_ + limits_.write_timeout;
   }
+  // httplib writes a reply's status line and headers, then its body: buffered, they leave in one
+  // send(2) (one segment, one wake-up of the client) when the reply is complete (flush), before
+  // the next read, or when the buffer is full.
+  if (out_.size() + size <= kOutBufferSize) {
+    out_.append(ptr, size);
+  } else {
+    if (!flush()) return -1;
+    if (size <= kOutBufferSize) out_.append(ptr, size);
+    else if (!send_all(ptr, size)) return -1;
+  }
+  response_bytes_ += size;
+  return static_cast<ssize_t>(size);
+}
+
+bool ConnectionStream::flush() {
+  if (out_.empty()) return !write_failed_;
+  const bool ok = send_all(out_.data(), out_.size());
+  out_.clear();
+  return ok;
+}
+
+bool ConnectionStream::send_all(const char* ptr, std::size_t size) {
+  if (write_failed_) return false;
+  if (!write_deadline_) {
+    write_started_ = Clock::now();
+    write_deadline_ = write_started_ + limits_.write_timeout;
+  }
   std::size_t sent = 0;
   while (sent < size) {
     Clock::time_point until = *write_deadline_;
@@ -151,25 +185,27 @@ ssize_t ConnectionStream::write(const char* ptr, std::size_t size) {
       until = std::min(until, std::max(write_started_, Clock::time_point(Clock::duration(stop_signal_.since.load()))) + kStopGrace);
     if (Clock::now() >= until) {
       write_failed_ = true;
-      return -1;
+      return false;
+    }
+    // Sent at once when the socket has room (the usual case); poll(2) only when it has none.
+    const ssize_t n = ::send(fd_, ptr + sent, size - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      sent += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
+      write_failed_ = true;
+      return false;
     }
     pollfd p{fd_, POLLOUT, 0};
     const int r = ::poll(&p, 1, poll_ms(until));
     if (r < 0 && errno != EINTR) {
       write_failed_ = true;
-      return -1;
-    }
-    if (r <= 0) continue;
-    const ssize_t n = ::send(fd_, ptr + sent, size - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
-    if (n > 0) {
-      sent += static_cast<std::size_t>(n);
-    } else if (n < 0 && errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK) {
-      write_failed_ = true;
-      return -1;
+      return false;
     }
   }
-  response_bytes_ += size;
-  return static_cast<ssize_t>(size);
+  return true;
 }
 
 void ConnectionStream::get_remote_ip_and_port(std::string& ip, int& port) const {
@@ -185,6 +221,7 @@ void ConnectionStream::get_local_ip_and_port(std::string& ip, int& port) const {
 }
 
 bool ConnectionStream::wait_for_request(std::chrono::milliseconds idle) {
+  if (!flush()) return false;
   if (pos_ < len_) return true;
   const auto until = Clock::now() + idle;
   while (!stop_signal_.stopping && Clock::now() < until) {
@@ -225,6 +262,7 @@ void ConnectionStream::close_after_reply(bool linger) {
 }
 
 void ConnectionStream::linger_close() {
+  (void)flush();
   ::shutdown(fd_, SHUT_WR);
   // A client that sends its whole body before it reads (most do) reads the reply once it is done:
   // its body is dropped until then, within the request's deadline and kLingerBytes.
@@ -275,9 +313,11 @@ bool Server::process_and_close_socket(int sock) {
     // Nothing written and the request unread (a deadline or a limit during the request line):
     // the handler may still say why, before the connection is closed.
     if (!ok && conn.response_bytes() == 0 && conn.request_bytes() > 0 && unread_) unread_(conn);
+    if (!conn.flush()) break;  // the reply (normally sent already, by the logger's flush)
     if (!ok || connection_closed || conn.closing() || conn.read_stop() != ReadStop::none) break;
   }
   if (conn.lingering() && !stop_.stopping) conn.linger_close();
+  (void)conn.flush();
   t_connection = nullptr;
   ::shutdown(sock, SHUT_RDWR);
   ::close(sock);

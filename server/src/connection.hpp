@@ -57,6 +57,8 @@ class ConnectionStream final : public httplib::Stream {
   bool is_writable() const override;
   ssize_t read(char* ptr, std::size_t size) override;
   ssize_t write(const char* ptr, std::size_t size) override;
+  // Sends what write() buffered (false: the reply could not be written within its deadline).
+  bool flush();
   void get_remote_ip_and_port(std::string& ip, int& port) const override;
   void get_local_ip_and_port(std::string& ip, int& port) const override;
   int socket() const override { return fd_; }
@@ -98,6 +100,7 @@ class ConnectionStream final : public httplib::Stream {
 
  private:
   ssize_t fill();
+  bool send_all(const char* ptr, std::size_t size);
   bool account_headers(const char* data, std::size_t n);
 
   int fd_;
@@ -105,6 +108,7 @@ class ConnectionStream final : public httplib::Stream {
   const StopSignal& stop_signal_;
   std::vector<char> buf_;
   std::size_t pos_ = 0, len_ = 0;
+  std::string out_;  // written, not sent yet (at most kOutBufferSize)
 
   Clock::time_point deadline_{};
   std::optional<Clock::time_point> write_deadline_;
