@@ -240,10 +240,8 @@ namespace {
 // The access log quotes what clients send: every byte outside printable ASCII, the quote and the
 // percent sign as %XX, and the space that separates the fields unless the field is quoted (a %0a
 // in a URL must not start a forged log line, a %20 not shift its fields).
-std::string log_safe(std::string_view s, bool quoted = false) {
+void append_log_safe(std::string& out, std::string_view s, bool quoted = false) {
   static constexpr char kHex[] = "0123456789ABCDEF";
-  std::string out;
-  out.reserve(s.size());
   for (char ch : s) {
     const auto b = static_cast<unsigned char>(ch);
     if (b < 0x20 || (b == 0x20 && !quoted) || b >= 0x7f || b == '"' || b == '%') {
@@ -254,7 +252,6 @@ std::string log_safe(std::string_view s, bool quoted = false) {
       out += ch;
     }
   }
-  return out;
 }
 
 bool under_api(std::string_view path) { return path == "/api" || path.starts_with("/api/"); }
@@ -859,18 +856,51 @@ struct HttpServer::Impl {
     access_log(req, res);
   }
 
+  // httplib calls its logger once the reply is written: the reply leaves first (the connection
+  // buffers it, see ConnectionStream::write), then the line is formatted into a buffer the thread
+  // keeps, and written with one call of the sink.
   void access_log(const httplib::Request& req, const httplib::Response& res) {
-    char ms[32] = "-";
+    if (ConnectionStream* conn = current_connection()) (void)conn->flush();
+    thread_local std::string line;
+    line.clear();
+    line += iso_now();
+    line += ' ';
+    if (req.method.empty()) line += '-';
+    else append_log_safe(line, req.method);
+    line += ' ';
+    if (req.path.empty()) line += '-';
+    else append_log_safe(line, req.path);
+    line += ' ';
+    char number[32];
+    auto [end, ec] = std::to_chars(number, number + sizeof number, res.status);
+    line.append(number, ec == std::errc() ? end : number);
+    line += ' ';
     if (t_request.active) {
-      const double d = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_request.start).count();
-      std::snprintf(ms, sizeof ms, "%.3fms", d);
+      // Milliseconds with three decimals, from whole microseconds (rounded).
+      const auto us = (std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t_request.start).count() + 500) / 1000;
+      auto [e, c] = std::to_chars(number, number + sizeof number, us / 1000);
+      line.append(number, c == std::errc() ? e : number);
+      const int frac = static_cast<int>(us % 1000);
+      line += '.';
+      line += static_cast<char>('0' + frac / 100);
+      line += static_cast<char>('0' + frac / 10 % 10);
+      line += static_cast<char>('0' + frac % 10);
+      line += "ms";
+    } else {
+      line += '-';
     }
-    const std::string method = req.method.empty() ? "-" : log_safe(req.method);
-    const std::string path = req.path.empty() ? "-" : log_safe(req.path);
-    std::string line = iso_now() + " " + method + " " + path + " " + std::to_string(res.status) + " " + ms +
-                       " id=" + (t_request.id.empty() ? "-" : log_safe(t_request.id));
-    if (!t_request.user.empty()) line += " user=" + log_safe(t_request.user);
-    if (!t_request.internal_detail.empty()) line += " error=\"" + log_safe(t_request.internal_detail, true) + "\"";
+    line += " id=";
+    if (t_request.id.empty()) line += '-';
+    else append_log_safe(line, t_request.id);
+    if (!t_request.user.empty()) {
+      line += " user=";
+      append_log_safe(line, t_request.user);
+    }
+    if (!t_request.internal_detail.empty()) {
+      line += " error=\"";
+      append_log_safe(line, t_request.internal_detail, true);
+      line += '"';
+    }
     if (log) log(line);
     t_request = RequestState{};
   }

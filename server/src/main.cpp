@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -28,9 +29,9 @@ std::mutex g_log_mutex;
 
 // One line at a time on stderr, whole, whatever the threads.
 void log_line(const std::string& line) {
+  iovec parts[2] = {{const_cast<char*>(line.data()), line.size()}, {const_cast<char*>("\n"), 1}};
   std::lock_guard lock(g_log_mutex);
-  const std::string out = line + "\n";
-  (void)!::write(STDERR_FILENO, out.data(), out.size());
+  (void)!::writev(STDERR_FILENO, parts, 2);
 }
 
 void log_error(const Error& e) {
