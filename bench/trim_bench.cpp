@@ -43,6 +43,29 @@ void BM_TrimCold(benchmark::State& state) {
 }
 BENCHMARK(BM_TrimCold)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
+// A trim's reply text (POST /trim of one condition): the nlohmann tree dumped (state 0), and the
+// same text written in one pass (state 1, what the server does).
+void BM_TrimJson(benchmark::State& state) {
+  const Model& m = reference_model();
+  const std::vector<TrimResult> trims{solve_trim(m, cond(60, -8, 0))};
+  const api::StaticLoads at_rest{1500.0, 1500.0};
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    std::string text;
+    if (state.range(0) == 0) {
+      api::json list = api::json::array();
+      for (const auto& t : trims) list.push_back(api::trim_to_json(t, at_rest));
+      text = api::json{{"trims", std::move(list)}}.dump();
+    } else {
+      text = api::trims_json(trims, at_rest);
+    }
+    bytes = text.size();
+    benchmark::DoNotOptimize(text);
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+BENCHMARK(BM_TrimJson)->DenseRange(0, 1)->Unit(benchmark::kMicrosecond);
+
 // A sweep point warm-started from its neighbour 0.1 m/s^2 away.
 void BM_TrimWarm(benchmark::State& state) {
   const Model& m = reference_model();

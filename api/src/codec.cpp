@@ -720,6 +720,99 @@ json condition_to_json(const Condition& c) {
 
 json trim_to_json(const TrimResult& t, bool with_points) { return trim_to_json(t, StaticLoads{}, with_points); }
 
+namespace {
+
+// Where the trims end (docs/model.md, "Limits"): the condition there, which wheel and how.
+json limit_to_json(const TrimLimit& l) {
+  json lim = {{"speed", l.speed}, {"ax", l.ax}, {"ay", l.ay}, {"kind", std::string(limit_kind_code(l.kind))}};
+  if (!l.wheel.empty()) lim["wheel"] = l.wheel;
+  if (std::isfinite(l.lift_ax)) lim["lift"] = {{"speed", l.lift_speed}, {"ax", l.lift_ax}, {"ay", l.lift_ay}};
+  return lim;
+}
+
+json points_to_json(const TrimPoints& p) {
+  auto v = [](const TrimPoints::P& a) { return json::array({a[0], a[1], a[2]}); };
+  json pts = {{"front_contact", v(p.front_contact)}, {"rear_contact", v(p.rear_contact)}, {"cog", v(p.cog)},
+              {"front_axle", v(p.front_axle)},       {"rear_axle", v(p.rear_axle)},       {"pivot", v(p.pivot)},
+              {"steering_head", v(p.steering_head)}, {"steer_axis", v(p.steer_axis)},     {"pinion", v(p.pinion)},
+              {"chain_rear", v(p.chain_rear)},       {"chain_front", v(p.chain_front)}};
+  if (p.has_shock) {
+    pts["shock_top"] = v(p.shock_top);
+    pts["shock_bottom"] = v(p.shock_bottom);
+  }
+  if (p.has_linkage) {
+    pts["rocker_pivot"] = v(p.rocker_pivot);
+    pts["rod_rocker"] = v(p.rod_rocker);
+    pts["rod_mount"] = v(p.rod_mount);
+  }
+  if (p.shaft) pts["shaft"] = true;
+  if (p.has_housing) {
+    pts["housing_pivot"] = v(p.housing_pivot);
+    pts["torque_arm_frame"] = v(p.torque_arm_frame);
+    pts["torque_arm_housing"] = v(p.torque_arm_housing);
+  }
+  if (p.has_front_arm) {
+    pts["front_arm_joint"] = v(p.front_arm_joint);
+    pts["front_arm_pivot"] = v(p.front_arm_pivot);
+    pts["front_shock_top"] = v(p.front_shock_top);
+    pts["front_shock_bottom"] = v(p.front_shock_bottom);
+  }
+  if (p.has_front_upper_arm) pts["front_upper_arm_pivot"] = v(p.front_upper_arm_pivot);
+  return pts;
+}
+
+// ---- the trims' JSON text in one pass (append_trim_json) ---------------------------------------
+// The same text as trim_to_json(...).dump(): members in the order nlohmann's object (a std::map)
+// dumps them, numbers through nlohmann's own shortest round-trip formatting (its to_chars, what
+// dump() calls: "60.0", "-0.0", "1e-05"; null for NaN and infinities), strings escaped as dump()
+// escapes them. tests/api/trim_json_test.cpp compares the two.
+
+void append_number(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
+  char buf[64];
+  char* end = nlohmann::detail::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, end);
+}
+
+void append_integer(std::string& out, long long v) {
+  char buf[24];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, ec == std::errc() ? end : buf);
+}
+
+// Plain printable ASCII is copied between quotes; anything else (a control character, a quote, a
+// backslash, a byte of a multi-byte character) goes through dump() itself, with its escapes and
+// its refusal of invalid UTF-8.
+void append_string(std::string& out, std::string_view s) {
+  for (const char c : s) {
+    const auto b = static_cast<unsigned char>(c);
+    if (b < 0x20 || b >= 0x7f || c == '"' || c == '\\') {
+      out += json(std::string(s)).dump();
+      return;
+    }
+  }
+  out += '"';
+  out.append(s);
+  out += '"';
+}
+
+// The quantities' indices in the order of their names (a std::map's order of the keys).
+const std::vector<int>& quantities_by_name() {
+  static const std::vector<int> order = [] {
+    const auto& table = quantity_table();
+    std::vector<int> o(kQuantityCount);
+    for (int i = 0; i < kQuantityCount; ++i) o[i] = i;
+    std::sort(o.begin(), o.end(), [&](int a, int b) { return std::string_view(table[a].name) < std::string_view(table[b].name); });
+    return o;
+  }();
+  return order;
+}
+
+}  // namespace
+
 json trim_to_json(const TrimResult& t, const StaticLoads& at_rest, bool with_points) {
   json q = json::object();
   if (t.ok()) {
@@ -736,45 +829,76 @@ json trim_to_json(const TrimResult& t, const StaticLoads& at_rest, bool with_poi
           {"residual", std::isfinite(t.residual) ? json(t.residual) : json(nullptr)},
           {"quantities", std::move(q)},
           {"flags", trim_flags(t, at_rest)}};
+  if (t.limit) out["limit"] = limit_to_json(*t.limit);
+  if (with_points && t.ok()) out["points"] = points_to_json(t.points);
+  return out;
+}
+
+void append_trim_json(std::string& out, const TrimResult& t, const StaticLoads& at_rest, bool with_points) {
+  const Condition& c = t.condition;
+  out += "{\"condition\":{\"ax\":";
+  append_number(out, c.ax);
+  out += ",\"ay\":";
+  append_number(out, c.ay);
+  out += ",\"engine_brake_share\":";
+  append_number(out, c.engine_brake_share);
+  out += ",\"front_brake_share\":";
+  append_number(out, c.front_brake_share);
+  if (!c.name.empty()) {
+    out += ",\"name\":";
+    append_string(out, c.name);
+  }
+  out += ",\"speed\":";
+  append_number(out, c.speed);
+  out += "},\"flags\":[";
+  const std::vector<std::string> flags = trim_flags(t, at_rest);
+  for (std::size_t i = 0; i < flags.size(); ++i) {
+    if (i) out += ',';
+    append_string(out, flags[i]);
+  }
+  out += "],\"iterations\":";
+  append_integer(out, t.iterations);
+  out += ",\"jacobians\":";
+  append_integer(out, t.jacobians);
   if (t.limit) {
-    // Where the trims end (docs/model.md, "Limits"): the condition there, which wheel and how.
-    const TrimLimit& l = *t.limit;
-    json lim = {{"speed", l.speed}, {"ax", l.ax}, {"ay", l.ay}, {"kind", std::string(limit_kind_code(l.kind))}};
-    if (!l.wheel.empty()) lim["wheel"] = l.wheel;
-    if (std::isfinite(l.lift_ax)) lim["lift"] = {{"speed", l.lift_speed}, {"ax", l.lift_ax}, {"ay", l.lift_ay}};
-    out["limit"] = std::move(lim);
+    out += ",\"limit\":";
+    out += limit_to_json(*t.limit).dump();
   }
+  out += ",\"message\":";
+  append_string(out, t.message);
   if (with_points && t.ok()) {
-    const TrimPoints& p = t.points;
-    auto v = [](const TrimPoints::P& a) { return json::array({a[0], a[1], a[2]}); };
-    json pts = {{"front_contact", v(p.front_contact)}, {"rear_contact", v(p.rear_contact)}, {"cog", v(p.cog)},
-                {"front_axle", v(p.front_axle)},       {"rear_axle", v(p.rear_axle)},       {"pivot", v(p.pivot)},
-                {"steering_head", v(p.steering_head)}, {"steer_axis", v(p.steer_axis)},     {"pinion", v(p.pinion)},
-                {"chain_rear", v(p.chain_rear)},       {"chain_front", v(p.chain_front)}};
-    if (p.has_shock) {
-      pts["shock_top"] = v(p.shock_top);
-      pts["shock_bottom"] = v(p.shock_bottom);
-    }
-    if (p.has_linkage) {
-      pts["rocker_pivot"] = v(p.rocker_pivot);
-      pts["rod_rocker"] = v(p.rod_rocker);
-      pts["rod_mount"] = v(p.rod_mount);
-    }
-    if (p.shaft) pts["shaft"] = true;
-    if (p.has_housing) {
-      pts["housing_pivot"] = v(p.housing_pivot);
-      pts["torque_arm_frame"] = v(p.torque_arm_frame);
-      pts["torque_arm_housing"] = v(p.torque_arm_housing);
-    }
-    if (p.has_front_arm) {
-      pts["front_arm_joint"] = v(p.front_arm_joint);
-      pts["front_arm_pivot"] = v(p.front_arm_pivot);
-      pts["front_shock_top"] = v(p.front_shock_top);
-      pts["front_shock_bottom"] = v(p.front_shock_bottom);
-    }
-    if (p.has_front_upper_arm) pts["front_upper_arm_pivot"] = v(p.front_upper_arm_pivot);
-    out["points"] = std::move(pts);
+    out += ",\"points\":";
+    out += points_to_json(t.points).dump();
   }
+  out += ",\"quantities\":{";
+  if (t.ok()) {
+    const auto& table = quantity_table();
+    bool first = true;
+    for (const int i : quantities_by_name()) {
+      if (!first) out += ',';
+      first = false;
+      out += '"';
+      out.append(table[i].name);
+      out += "\":";
+      append_number(out, t.quantities[i]);
+    }
+  }
+  out += "},\"residual\":";
+  append_number(out, t.residual);
+  out += ",\"status\":";
+  append_string(out, status_code(t.status));
+  out += '}';
+}
+
+std::string trims_json(const std::vector<TrimResult>& trims, const StaticLoads& at_rest, bool with_points) {
+  std::string out;
+  out.reserve(64 + trims.size() * 1536);
+  out += "{\"trims\":[";
+  for (std::size_t i = 0; i < trims.size(); ++i) {
+    if (i) out += ',';
+    append_trim_json(out, trims[i], at_rest, with_points);
+  }
+  out += "]}";
   return out;
 }
 

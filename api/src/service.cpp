@@ -739,13 +739,11 @@ Outcome Service::trim(std::string_view body, const Interrupt& interrupt) {
   }
   const double duration = seconds_since(start);
 
-  json list = json::array();
   const StaticLoads& at_rest = (*resolved)->at_rest();  // a wheel near lifting is judged against these
-  for (const auto& t : trims) list.push_back(trim_to_json(t, at_rest, with_points));
   const std::string status = trims_status(trims);
   storage::RunRow run = (*resolved)->run(storage::RunKind::trim, status, body, duration, track_id);
-  json out = {{"trims", std::move(list)}};
-  std::string text = out.dump();
+  // {"trims": [...]}: trim_to_json's text, written in one pass without the tree.
+  std::string text = trims_json(trims, at_rest, with_points);
   run.result_json = stored_result(text, trims, limits_.max_stored_result_bytes);
   // On disk before the reply: an acknowledged run survives a crash (group commit: one fsync for
   // every run queued meanwhile).
@@ -1190,10 +1188,8 @@ Outcome Service::sweep(std::string_view body, bool csv, const Interrupt& interru
   if (stop.stopped) return fail_with(failure(codes::client_closed, "the client left during its sweep (nothing was recorded)"));
   const double duration = seconds_since(start);
 
-  json list = json::array();
   const StaticLoads& at_rest = (*resolved)->at_rest();
-  for (const auto& t : rows) list.push_back(trim_to_json(t, at_rest));
-  const std::string json_text = json{{"trims", std::move(list)}}.dump();
+  const std::string json_text = trims_json(rows, at_rest);  // trim_to_json's text, without the tree
   // A sweep answers whatever its rows: failed points are rows with their status.
   storage::RunRow run = (*resolved)->run(storage::RunKind::sweep, "ok", body, duration, std::nullopt);
   run.result_json = stored_result(json_text, rows, limits_.max_stored_result_bytes);

@@ -65,6 +65,11 @@ json trim_to_json(const TrimResult& trim, bool with_points = false);
 // The same with every warning flag (flags.hpp): a wheel near lifting is judged against `at_rest`,
 // the wheels' static loads of the same vehicle (the overload above judges only the grip).
 json trim_to_json(const TrimResult& trim, const StaticLoads& at_rest, bool with_points = false);
+// trim_to_json(trim, at_rest, with_points).dump(), the same text, written in one pass without the
+// tree (the server's trims and sweeps: most of a reply's cost was building and freeing the tree).
+void append_trim_json(std::string& out, const TrimResult& trim, const StaticLoads& at_rest, bool with_points = false);
+// {"trims": [...]} of the trims, as json{{"trims", [trim_to_json(...)...]}}.dump() writes it.
+std::string trims_json(const std::vector<TrimResult>& trims, const StaticLoads& at_rest, bool with_points = false);
 // The CSV of trims, as the server's sweep and the CLI write it: speed, ax, ay, status, iterations,
 // every quantity (SI), flags (';'-separated, as trim_to_json's) and the message.
 std::string trims_to_csv(const std::vector<TrimResult>& trims, const StaticLoads& at_rest = {});
