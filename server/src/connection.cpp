@@ -208,16 +208,28 @@ bool ConnectionStream::send_all(const char* ptr, std::size_t size) {
   return true;
 }
 
+// httplib asks for both addresses with every request (REMOTE_ADDR, LOCAL_ADDR...): looked up once
+// a connection, they stay what they were.
 void ConnectionStream::get_remote_ip_and_port(std::string& ip, int& port) const {
-  sockaddr_storage a{};
-  socklen_t len = sizeof a;
-  if (::getpeername(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) ip = address_text(a, port);
+  if (!remote_known_) {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    if (::getpeername(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) remote_ip_ = address_text(a, remote_port_);
+    remote_known_ = true;
+  }
+  ip = remote_ip_;
+  port = remote_port_;
 }
 
 void ConnectionStream::get_local_ip_and_port(std::string& ip, int& port) const {
-  sockaddr_storage a{};
-  socklen_t len = sizeof a;
-  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) ip = address_text(a, port);
+  if (!local_known_) {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) local_ip_ = address_text(a, local_port_);
+    local_known_ = true;
+  }
+  ip = local_ip_;
+  port = local_port_;
 }
 
 bool ConnectionStream::wait_for_request(std::chrono::milliseconds idle) {

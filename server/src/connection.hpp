@@ -109,6 +109,9 @@ class ConnectionStream final : public httplib::Stream {
   std::vector<char> buf_;
   std::size_t pos_ = 0, len_ = 0;
   std::string out_;  // written, not sent yet (at most kOutBufferSize)
+  mutable std::string remote_ip_, local_ip_;
+  mutable int remote_port_ = -1, local_port_ = -1;
+  mutable bool remote_known_ = false, local_known_ = false;
 
   Clock::time_point deadline_{};
   std::optional<Clock::time_point> write_deadline_;
