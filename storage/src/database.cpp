@@ -357,8 +357,8 @@ void bind_run(Statement& s, const RunRow& r) {
   s.bind(1, r.id)
       .bind(2, kind_name(r.kind))
       .bind(3, r.status)
-      .bind(4, r.request_json)
-      .bind(5, r.result_json)
+      .bind_unowned(4, r.request_json)
+      .bind_unowned(5, r.result_json)
       .bind(6, r.duration_s)
       .bind(7, r.created_at)
       .bind(8, r.vehicle_id)
@@ -611,8 +611,10 @@ struct Database::Impl {
         bytes += b;
       }
     }
+    // By size: past max_bytes, down to a 32nd below it, so that the deletes come a few hundred
+    // trims apart rather than in every commit (the log never passes max_bytes).
     if (keep.max_bytes > 0 && total - bytes > keep.max_bytes) {
-      std::int64_t excess = total - bytes - keep.max_bytes, n = 0, b = 0;
+      std::int64_t excess = total - bytes - (keep.max_bytes - keep.max_bytes / 32), n = 0, b = 0;
       std::optional<Id> last;
       {
         auto q = c.prepare(kOldestUnpinned);
@@ -1163,8 +1165,12 @@ Id Database::record_run(RunRow run) {
 
 Result<Id> Database::record_run_durably(RunRow run) {
   compact(run);
-  std::unique_lock lock(impl_->runs_mutex);
   if (impl_->journal) {
+    // Encoded before the lock (all but the id, which the queue gives): the lock is held for the
+    // id, the append and the queueing only.
+    if (run.created_at.empty()) run.created_at = now_iso8601();
+    detail::PendingRecord record = detail::encode_run_record_without_id(run);
+    std::unique_lock lock(impl_->runs_mutex);
     // Acknowledged once its record is in the journal; the writer commits it with the others.
     // The writer thread gets a share of the CPU like any request thread, and under load its
     // share is too small: past kHelpFrom queued runs, the request that finds no commit under way
@@ -1174,7 +1180,8 @@ Result<Id> Database::record_run_durably(RunRow run) {
       else impl_->progress_cv.wait(lock);
     }
     const auto enqueued = impl_->enqueue_run(std::move(run), lock);
-    if (impl_->journal->append(encode_run_record(impl_->queue.back()))) {
+    detail::set_record_id(record, enqueued.first);
+    if (impl_->journal->append(record.bytes)) {
       if (impl_->queue.size() >= Impl::kHelpFrom && !impl_->committing) impl_->commit_queue(lock);
       else impl_->work_cv.notify_one();
       return enqueued.first;
@@ -1190,6 +1197,7 @@ Result<Id> Database::record_run_durably(RunRow run) {
         return std::unexpected(Error{ErrorCode::database, "the run could not be recorded: " + f.message, 0});
     return enqueued.first;
   }
+  std::unique_lock lock(impl_->runs_mutex);
   // Not a structured binding: clang 14 (the fuzz build's compiler) cannot capture one in a lambda.
   const auto enqueued = impl_->enqueue_run(std::move(run), lock);
   const Id id = enqueued.first;

@@ -110,33 +110,57 @@ Error io_error(const std::string& what) { return Error{ErrorCode::database, what
 
 }  // namespace
 
+// The payload starts with the id: encoded without it (before the id is known, outside the
+// queue's lock), the record is completed by set_record_id with the CRC of the id's 8 bytes
+// combined with that of the rest (crc32_combine), the same CRC as of the whole payload.
+PendingRecord encode_run_record_without_id(const RunRow& r) {
+  PendingRecord out;
+  std::string& record = out.bytes;
+  record.reserve(kHeader + 256 + r.request_json.size() + r.result_json.size() + r.result_deflated.size());
+  record.append(kMagic, 4);
+  put_u32(record, 0);  // the payload's length
+  put_u32(record, 0);  // its CRC
+  put_i64(record, 0);  // the id
+  put_i64(record, static_cast<std::int64_t>(r.kind));
+  put_bytes(record, r.status);
+  put_bytes(record, r.request_json);
+  put_bytes(record, r.result_json);
+  put_i64(record, std::bit_cast<std::int64_t>(r.duration_s));
+  put_bytes(record, r.created_at);
+  put_optional(record, r.vehicle_id);
+  put_optional(record, r.vehicle_version);
+  put_optional(record, r.setup_id);
+  put_optional(record, r.setup_version);
+  put_optional(record, r.track_id);
+  put_bytes(record, r.model_version);
+  put_i64(record, r.pin ? 1 : 0);
+  put_bytes(record, r.pin.value_or(""));
+  put_bytes(record, r.result_deflated);
+  put_i64(record, r.result_bytes);
+  put_i64(record, r.stored_bytes);
+  const std::size_t payload = record.size() - kHeader;
+  const std::uint32_t length = static_cast<std::uint32_t>(payload);
+  for (int i = 0; i < 4; ++i) record[4 + i] = static_cast<char>((length >> (8 * i)) & 0xff);
+  const std::size_t rest = payload - 8;
+  out.rest_crc = static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(record.data() + kHeader + 8), static_cast<uInt>(rest)));
+  out.rest_length = rest;
+  return out;
+}
+
+void set_record_id(PendingRecord& record, std::int64_t id) {
+  char* p = record.bytes.data();
+  const auto v = static_cast<std::uint64_t>(id);
+  for (int i = 0; i < 8; ++i) p[kHeader + i] = static_cast<char>((v >> (8 * i)) & 0xff);
+  const uLong id_crc = crc32(0L, reinterpret_cast<const Bytef*>(p + kHeader), 8);
+  const auto crc = static_cast<std::uint32_t>(crc32_combine(id_crc, record.rest_crc, static_cast<z_off_t>(record.rest_length)));
+  for (int i = 0; i < 4; ++i) p[8 + i] = static_cast<char>((crc >> (8 * i)) & 0xff);
+}
+
 std::string encode_run_record(const RunRow& r) {
-  std::string payload;
-  payload.reserve(256 + r.request_json.size() + r.result_json.size() + r.result_deflated.size());
-  put_i64(payload, r.id);
-  put_i64(payload, static_cast<std::int64_t>(r.kind));
-  put_bytes(payload, r.status);
-  put_bytes(payload, r.request_json);
-  put_bytes(payload, r.result_json);
-  put_i64(payload, std::bit_cast<std::int64_t>(r.duration_s));
-  put_bytes(payload, r.created_at);
-  put_optional(payload, r.vehicle_id);
-  put_optional(payload, r.vehicle_version);
-  put_optional(payload, r.setup_id);
-  put_optional(payload, r.setup_version);
-  put_optional(payload, r.track_id);
-  put_bytes(payload, r.model_version);
-  put_i64(payload, r.pin ? 1 : 0);
-  put_bytes(payload, r.pin.value_or(""));
-  put_bytes(payload, r.result_deflated);
-  put_i64(payload, r.result_bytes);
-  put_i64(payload, r.stored_bytes);
-  std::string record(kMagic, 4);
-  put_u32(record, static_cast<std::uint32_t>(payload.size()));
-  put_u32(record, static_cast<std::uint32_t>(
-                      crc32(0L, reinterpret_cast<const Bytef*>(payload.data()), static_cast<uInt>(payload.size()))));
-  record += payload;
-  return record;
+  PendingRecord record = encode_run_record_without_id(r);
+  set_record_id(record, r.id);
+  return std::move(record.bytes);
 }
 
 RunJournal::~RunJournal() {

@@ -26,6 +26,14 @@
 namespace pitlane::storage::detail {
 
 std::string encode_run_record(const RunRow& run);
+// The same record encoded before its run has an id (outside the queue's lock), then completed.
+struct PendingRecord {
+  std::string bytes;
+  std::uint32_t rest_crc = 0;   // of the payload after the id
+  std::size_t rest_length = 0;
+};
+PendingRecord encode_run_record_without_id(const RunRow& run);
+void set_record_id(PendingRecord& record, std::int64_t id);
 
 class RunJournal {
  public:

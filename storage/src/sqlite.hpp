@@ -35,6 +35,8 @@ class Statement {
   Statement& bind(int i, std::string_view text);
   Statement& bind(int i, const std::string& text) { return bind(i, std::string_view(text)); }
   Statement& bind(int i, const char* text) { return bind(i, std::string_view(text)); }
+  // Not copied (SQLITE_STATIC): `text` must stay as it is until the statement is reset.
+  Statement& bind_unowned(int i, std::string_view text);
   Statement& bind(int i, std::optional<std::int64_t> value);
   Statement& bind_null(int i);
   Statement& bind_blob(int i, std::string_view bytes);  // NULL when empty
