@@ -94,48 +94,41 @@ struct NewtonOutcome {
 
 // Newton's method with the exact Jacobian, a step limit and a backtracking line search on |r|^2.
 // A factorised Jacobian, kept between iterations and, through TrimWorkspace, between solves.
-// The exact Jacobian when set, factorised; then Broyden's ("good") updates along the steps taken
-// with it, kept in product form: H_{k+1} = (I + a_k s_k^T) H_k with a_k = (s_k - H_k y_k) /
-// (s_k^T H_k y_k), s_k the scaled step and y_k the change of the residual, so that H_{k+1} y_k = s_k
-// and H is unchanged on directions orthogonal to H_k^T s_k. `jac` and the stiff block stay exact.
+// `inv` is the inverse of the exact Jacobian when set, then improved by Broyden's updates along the
+// steps taken with it (`jac` and the stiff block stay the exact ones).
 struct Linearisation {
-  static constexpr int kMaxUpdates = 16;  // beyond, the matrix is kept as it is (chord steps)
   bool valid = false;
   double mode = 1.0;
   Mat jac;
+  Mat inv;
   Eigen::PartialPivLU<Mat> lu;
   Eigen::PartialPivLU<Eigen::Matrix4d> block_lu;
-  int updates = 0;
-  std::array<Vec, kMaxUpdates> a, s;
 
   void set(const Mat& j, double m) {
     jac = j;
     mode = m;
     lu.compute(jac);
+    inv = lu.inverse();
     Eigen::Matrix4d block;
     for (int i = 0; i < 4; ++i)
       for (int k = 0; k < 4; ++k) block(i, k) = jac(kStiffRows[i], kStiffCols[k]);
     block_lu.compute(block);
-    updates = 0;
     valid = true;
   }
-  // H r.
-  Vec apply(const Vec& r) const {
-    Vec z = lu.solve(r);
-    for (int k = 0; k < updates; ++k) z += a[k] * s[k].dot(z);
-    return z;
-  }
+  // Broyden's ("good") update of the inverse for the scaled step `step` that changed the residual
+  // by `change`: afterwards inv * change = step, and inv is unchanged on directions orthogonal
+  // to inv^T step.
   void update(const Vec& step, const Vec& change) {
-    if (updates == kMaxUpdates) return;
-    const Vec h = apply(change);
+    const Vec h = inv * change;
     const double denom = step.dot(h);
     if (!(std::abs(denom) > 1e-12 * step.norm() * h.norm())) return;
-    a[updates] = (step - h) / denom;
-    s[updates] = step;
-    ++updates;
+    inv += ((step - h) / denom) * (step.transpose() * inv);
   }
 };
 
+// Newton's method with the exact Jacobian, a step limit and a line search. A Jacobian is reused
+// for the next step (a chord step, costing a residual instead of a Jacobian) while the residual
+// contracts fast; as soon as a chord step contracts less than halfway, the Jacobian is refreshed.
 }  // namespace
 
 // The model's linearisations at rest (see ModelT::trim_seed), one per effort mode.
@@ -183,7 +176,7 @@ NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, c
   for (int it = 0; it < opt.max_iterations; ++it) {
     Vec rv;
     for (int i = 0; i < kUnknowns; ++i) rv[i] = r[i];
-    Vec dz = -lin.apply(rv);
+    Vec dz = -(lin.inv * rv);
     if (!dz.allFinite()) {
       if (fresh) return out;
       refresh();
