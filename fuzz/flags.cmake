@@ -6,7 +6,7 @@ endif()
 # fuzzer-no-link: coverage instrumentation in the libraries; only the fuzz targets link libFuzzer's main.
 # UBSan aborts on its first finding so that libFuzzer records the input as a crash.
 add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-                    -fno-omit-frame-pointer -gline-tables-only)
+                    -fno-omit-frame-pointer -g)
 add_link_options(-fsanitize=address,undefined)
 
 # Clang 14 on GCC 12's libstdc++ has no std::expected (see compat/expected): the shim is found

@@ -11,8 +11,5 @@ SANITIZE_BUILD="${SANITIZE_BUILD:-$ROOT/build-sanitize}"
 SANITIZE_CXX="${SANITIZE_CXX:-clang++-14}"
 SANITIZE_JOBS="${SANITIZE_JOBS:-$(nproc)}"
 command -v "$SANITIZE_CXX" >/dev/null || { echo "pitlane: $SANITIZE_CXX not found (Debian: clang-14 libfuzzer-14-dev libclang-rt-14-dev)" >&2; exit 1; }
-# -O1 and line tables only, for a shorter compile: the sanitizers' stack traces keep their files and
-# lines, not the variables (11.5 min from scratch on 2 cores, 2026-12-25).
 cmake -S "$ROOT" -B "$SANITIZE_BUILD" -DCMAKE_CXX_COMPILER="$SANITIZE_CXX" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
   -DPITLANE_FUZZ=ON -DPITLANE_TESTS=ON -DPITLANE_BENCH=OFF >/dev/null
