@@ -126,9 +126,6 @@ struct Linearisation {
   }
 };
 
-// Newton's method with the exact Jacobian, a step limit and a line search. A Jacobian is reused
-// for the next step (a chord step, costing a residual instead of a Jacobian) while the residual
-// contracts fast; as soon as a chord step contracts less than halfway, the Jacobian is refreshed.
 }  // namespace
 
 // The model's linearisations at rest (see ModelT::trim_seed), one per effort mode.
@@ -141,6 +138,11 @@ namespace {
 
 constexpr double kKeep = 0.5;  // a step contracting the residual below this keeps its matrix
 
+// Newton's method with the exact Jacobian, a step limit and a line search. A matrix is kept for the
+// next step (a chord step, costing a residual instead of a Jacobian), with Broyden's update along
+// the step, while the residual contracts by half or more; as soon as a chord step contracts less,
+// the Jacobian is refreshed. `allow_seed`: without a matrix, a straight-running solve starts from
+// the model's seed instead of an exact Jacobian.
 NewtonOutcome newton_in_mode(const Model& m, const Condition& c, TrimState& x, const TrimOptions& opt, double mode,
                              Linearisation& lin, bool allow_seed) {
   const Vec scale = unknown_scales(m);
