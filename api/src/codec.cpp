@@ -774,13 +774,13 @@ void append_number(std::string& out, double v) {
   }
   char buf[64];
   char* end = nlohmann::detail::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, end);
+  out.append(buf, static_cast<std::size_t>(end - buf));
 }
 
 void append_integer(std::string& out, long long v) {
   char buf[24];
   auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, ec == std::errc() ? end : buf);
+  out.append(buf, ec == std::errc() ? static_cast<std::size_t>(end - buf) : 0);
 }
 
 // Plain printable ASCII is copied between quotes; anything else (a control character, a quote, a
