@@ -92,23 +92,17 @@ struct NewtonOutcome {
   double residual = 0.0;
 };
 
-// Newton's method with the exact Jacobian, a step limit and a backtracking line search on |r|^2.
-// A factorised Jacobian, kept between iterations and, through TrimWorkspace, between solves.
-// `inv` is the inverse of the exact Jacobian when set, then improved by Broyden's updates along the
-// steps taken with it (`jac` and the stiff block stay the exact ones).
+// The Newton matrix, kept between iterations and, in a sweep, between solves: `inv` is the inverse of the exact Jacobian when set, then improved by Broyden's updates along the
+// steps taken with it; the stiff block's factorisation stays the exact Jacobian's.
 struct Linearisation {
   bool valid = false;
   double mode = 1.0;
-  Mat jac;
   Mat inv;
-  Eigen::PartialPivLU<Mat> lu;
   Eigen::PartialPivLU<Eigen::Matrix4d> block_lu;
 
-  void set(const Mat& j, double m) {
-    jac = j;
+  void set(const Mat& jac, double m) {
     mode = m;
-    lu.compute(jac);
-    inv = lu.inverse();
+    inv = Eigen::PartialPivLU<Mat>(jac).inverse();
     Eigen::Matrix4d block;
     for (int i = 0; i < 4; ++i)
       for (int k = 0; k < 4; ++k) block(i, k) = jac(kStiffRows[i], kStiffCols[k]);
